@@ -1,0 +1,549 @@
+//! One FMU instance: the FMI 2.0 co-simulation state machine, the checks on every value the
+//! importer sets, and logging through the importer's callback. Knows nothing about suspensions:
+//! it drives any `Model` through the trait.
+
+use super::state::{self, Snapshot};
+use super::types::*;
+use super::variables::{Causality, ModelInfo, Value, VarType, Variability, VariableInfo, Values};
+use crate::model::{Model, ModelEntry};
+use std::ffi::{CStr, CString};
+
+/// States of the co-simulation state machine (FMI 2.0, section 4.2.4), as bits of a mask.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LifeState {
+    Instantiated = 1,
+    InitializationMode = 2,
+    StepComplete = 4,
+    StepFailed = 8,
+    StepCanceled = 16,
+    Terminated = 32,
+    Error = 64,
+    Fatal = 128,
+}
+
+impl LifeState {
+    pub fn name(self) -> &'static str {
+        match self {
+            LifeState::Instantiated => "Instantiated",
+            LifeState::InitializationMode => "InitializationMode",
+            LifeState::StepComplete => "StepComplete",
+            LifeState::StepFailed => "StepFailed",
+            LifeState::StepCanceled => "StepCanceled",
+            LifeState::Terminated => "Terminated",
+            LifeState::Error => "Error",
+            LifeState::Fatal => "Fatal",
+        }
+    }
+
+    pub fn from_code(code: u8) -> Option<LifeState> {
+        [
+            LifeState::Instantiated,
+            LifeState::InitializationMode,
+            LifeState::StepComplete,
+            LifeState::StepFailed,
+            LifeState::StepCanceled,
+            LifeState::Terminated,
+            LifeState::Error,
+        ]
+        .into_iter()
+        .find(|s| *s as u8 == code)
+    }
+}
+
+/// Masks of the states in which each group of calls is allowed (FMI 2.0 co-simulation table).
+pub mod allowed {
+    use super::LifeState::*;
+    const fn m(states: &[super::LifeState]) -> u32 {
+        let mut mask = 0;
+        let mut i = 0;
+        while i < states.len() {
+            mask |= states[i] as u32;
+            i += 1;
+        }
+        mask
+    }
+    pub const SET_DEBUG_LOGGING: u32 =
+        m(&[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error]);
+    pub const SETUP_EXPERIMENT: u32 = m(&[Instantiated]);
+    pub const ENTER_INITIALIZATION: u32 = m(&[Instantiated]);
+    pub const EXIT_INITIALIZATION: u32 = m(&[InitializationMode]);
+    pub const TERMINATE: u32 = m(&[StepComplete, StepFailed]);
+    pub const RESET: u32 = SET_DEBUG_LOGGING;
+    pub const GET: u32 = m(&[InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error]);
+    pub const SET: u32 = m(&[Instantiated, InitializationMode, StepComplete]);
+    pub const FMU_STATE: u32 = SET_DEBUG_LOGGING;
+    pub const DIRECTIONAL_DERIVATIVE: u32 = GET;
+    pub const SET_INPUT_DERIVATIVES: u32 = SET;
+    pub const GET_OUTPUT_DERIVATIVES: u32 = m(&[StepComplete, StepFailed, StepCanceled, Terminated, Error]);
+    pub const DO_STEP: u32 = m(&[StepComplete]);
+    pub const CANCEL_STEP: u32 = 0;
+    pub const STATUS: u32 = m(&[StepComplete, StepFailed, StepCanceled, Terminated]);
+}
+
+/// Marks a live instance, so that a stray pointer is refused instead of used.
+const INSTANCE_MAGIC: u64 = 0x4841_4C46_4341_5232; // "HALFCAR2"
+
+/// The importer's logger, with the instance name it logs under.
+struct Logger {
+    callbacks: fmi2CallbackFunctions,
+    instance_name: CString,
+    /// Debug logging switched on (fmi2Instantiate's loggingOn, fmi2SetDebugLogging).
+    logging_on: bool,
+    /// Per log category of the modelDescription: enabled for debug messages.
+    categories_on: Vec<bool>,
+}
+
+impl Logger {
+    fn log(&self, status: fmi2Status, category: &str, message: &str) {
+        let Some(logger) = self.callbacks.logger else { return };
+        // The logger is printf-like: a '%' would be read as a format directive.
+        let text = message.replace('%', " percent").replace('\0', " ");
+        let (Ok(message), Ok(category)) = (CString::new(text), CString::new(category)) else { return };
+        // SAFETY: the importer gave us this function pointer for exactly this call.
+        unsafe {
+            logger(
+                self.callbacks.componentEnvironment,
+                self.instance_name.as_ptr(),
+                status,
+                category.as_ptr(),
+                message.as_ptr(),
+            )
+        }
+    }
+}
+
+pub struct Instance {
+    magic: u64,
+    entry: &'static ModelEntry,
+    model: Box<dyn Model>,
+    values: Values,
+    life: LifeState,
+    time: f64,
+    stop_time: Option<f64>,
+    /// The model has been built (`Model::initialize`) from the current parameters.
+    model_ready: bool,
+    /// Inputs, parameters or time changed since the outputs were last computed.
+    outputs_dirty: bool,
+    logger: Logger,
+    logging_on_at_instantiation: bool,
+    /// Strings handed out by fmi2GetString stay valid until the next call.
+    string_buffer: Vec<CString>,
+    /// FMU state snapshots owned by this instance (addresses of live `Box<Snapshot>`).
+    snapshots: Vec<usize>,
+}
+
+impl Instance {
+    pub fn new(
+        entry: &'static ModelEntry,
+        instance_name: CString,
+        callbacks: fmi2CallbackFunctions,
+        logging_on: bool,
+    ) -> Instance {
+        let categories_on = vec![logging_on; entry.info.log_categories.len()];
+        Instance {
+            magic: INSTANCE_MAGIC,
+            entry,
+            model: (entry.create)(),
+            values: Values::new(entry.info.variables),
+            life: LifeState::Instantiated,
+            time: 0.0,
+            stop_time: None,
+            model_ready: false,
+            outputs_dirty: true,
+            logger: Logger { callbacks, instance_name, logging_on, categories_on },
+            logging_on_at_instantiation: logging_on,
+            string_buffer: Vec::new(),
+            snapshots: Vec::new(),
+        }
+    }
+
+    /// The instance behind a component pointer, if it is one of ours and alive.
+    ///
+    /// # Safety
+    /// `component` must be null or a pointer returned by `fmi2Instantiate` that was not freed.
+    pub unsafe fn from_component<'a>(component: fmi2Component) -> Option<&'a mut Instance> {
+        let instance = (component as *mut Instance).as_mut()?;
+        (instance.magic == INSTANCE_MAGIC).then_some(instance)
+    }
+
+    /// Invalidates the instance before it is dropped, so a second free is refused.
+    pub fn retire(&mut self) {
+        self.magic = 0;
+        for address in self.snapshots.drain(..) {
+            // SAFETY: every address in the list came from Box::into_raw and was not freed.
+            drop(unsafe { Box::from_raw(address as *mut Snapshot) });
+        }
+    }
+
+    pub fn info(&self) -> &'static ModelInfo {
+        self.entry.info
+    }
+
+    pub fn life(&self) -> LifeState {
+        self.life
+    }
+
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    // ----- logging -----
+
+    pub fn log_error(&self, function: &str, message: &str) {
+        self.logger.log(fmi2Error, "logStatusError", &format!("{function}: {message}"));
+    }
+
+    /// A debug message in `category`, if debug logging is on for it.
+    pub fn log_debug(&self, category: &str, message: &str) {
+        if !self.logger.logging_on {
+            return;
+        }
+        let categories = self.info().log_categories;
+        let enabled = categories
+            .iter()
+            .zip(&self.logger.categories_on)
+            .any(|(name, on)| *on && (*name == category || *name == "logAll"));
+        if enabled {
+            self.logger.log(fmi2OK, category, message);
+        }
+    }
+
+    /// Checks that a call of the group `mask` is allowed now.
+    pub fn check_state(&self, function: &str, mask: u32) -> Result<(), String> {
+        if mask & self.life as u32 != 0 {
+            Ok(())
+        } else {
+            Err(format!("{function} is not allowed in state {}", self.life.name()))
+        }
+    }
+
+    /// After a panic inside a call: the instance can only be read, reset or freed.
+    pub fn enter_error_state(&mut self) {
+        self.life = LifeState::Error;
+    }
+
+    pub fn set_debug_logging(&mut self, logging_on: bool, categories: &[String]) -> Result<(), String> {
+        let known = self.info().log_categories;
+        let mut indices = Vec::new();
+        for category in categories {
+            match known.iter().position(|k| k == category) {
+                Some(i) => indices.push(i),
+                None => {
+                    return Err(format!("unknown log category '{category}' (known: {})", known.join(", ")))
+                }
+            }
+        }
+        if indices.is_empty() {
+            self.logger.categories_on.iter_mut().for_each(|c| *c = logging_on);
+        } else {
+            for i in indices {
+                self.logger.categories_on[i] = logging_on;
+            }
+        }
+        self.logger.logging_on = self.logger.categories_on.iter().any(|c| *c);
+        Ok(())
+    }
+
+    // ----- lifecycle -----
+
+    pub fn setup_experiment(&mut self, start_time: f64, stop_time: Option<f64>) -> Result<(), String> {
+        if !start_time.is_finite() {
+            return Err(format!("startTime = {start_time} is not finite"));
+        }
+        if let Some(stop) = stop_time {
+            if !stop.is_finite() || stop < start_time {
+                return Err(format!("stopTime = {stop} must be finite and not before startTime = {start_time}"));
+            }
+        }
+        self.time = start_time;
+        self.stop_time = stop_time;
+        self.outputs_dirty = true;
+        Ok(())
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> Result<(), String> {
+        self.life = LifeState::InitializationMode;
+        self.log_debug("logEvents", "entered initialization mode");
+        Ok(())
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> Result<(), String> {
+        self.build_model()?;
+        self.refresh_outputs();
+        self.life = LifeState::StepComplete;
+        self.log_debug("logEvents", &format!("initialized at t = {}", self.time));
+        Ok(())
+    }
+
+    pub fn terminate(&mut self) -> Result<(), String> {
+        self.life = LifeState::Terminated;
+        self.log_debug("logEvents", &format!("terminated at t = {}", self.time));
+        Ok(())
+    }
+
+    /// Back to the state right after fmi2Instantiate (snapshots stay valid).
+    pub fn reset(&mut self) -> Result<(), String> {
+        self.model = (self.entry.create)();
+        self.values = Values::new(self.entry.info.variables);
+        self.life = LifeState::Instantiated;
+        self.time = 0.0;
+        self.stop_time = None;
+        self.model_ready = false;
+        self.outputs_dirty = true;
+        let on = self.logging_on_at_instantiation;
+        self.logger.logging_on = on;
+        self.logger.categories_on.iter_mut().for_each(|c| *c = on);
+        self.log_debug("logEvents", "reset");
+        Ok(())
+    }
+
+    fn build_model(&mut self) -> Result<(), String> {
+        if !self.model_ready {
+            self.model.initialize(&self.values).map_err(|e| format!("the parameters are refused: {e}"))?;
+            self.model_ready = true;
+            self.outputs_dirty = true;
+        }
+        Ok(())
+    }
+
+    fn refresh_outputs(&mut self) {
+        if self.outputs_dirty && self.model_ready {
+            self.model.update_outputs(self.time, &mut self.values);
+            self.outputs_dirty = false;
+        }
+    }
+
+    // ----- values -----
+
+    fn variable(&self, vr: fmi2ValueReference, expected: VarType) -> Result<&'static VariableInfo, String> {
+        let variables = self.entry.info.variables;
+        let info = variables
+            .get(vr as usize)
+            .ok_or_else(|| format!("unknown value reference {vr} ({} has {} variables)", self.info().model_identifier, variables.len()))?;
+        if info.var_type != expected {
+            return Err(format!(
+                "value reference {vr} ({}) is of type {:?}, not of type {expected:?}",
+                info.name, info.var_type
+            ));
+        }
+        Ok(info)
+    }
+
+    /// Reads values of one type; outputs are brought up to date with the current inputs first.
+    pub fn get<T>(
+        &mut self,
+        vrs: &[fmi2ValueReference],
+        out: &mut [T],
+        expected: VarType,
+        convert: impl Fn(&Value) -> Option<T>,
+    ) -> Result<(), String> {
+        for vr in vrs {
+            self.variable(*vr, expected)?;
+        }
+        self.build_model()?;
+        self.refresh_outputs();
+        for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
+            let value = self.values.get(*vr as usize).and_then(&convert);
+            *slot = value.ok_or_else(|| format!("value reference {vr} holds no {expected:?}"))?;
+        }
+        Ok(())
+    }
+
+    /// Why the variable may not be set now, if it may not.
+    fn settable(&self, info: &VariableInfo) -> Result<(), String> {
+        let kind = match info.causality {
+            Causality::Output => Some("output"),
+            Causality::CalculatedParameter => Some("calculated parameter"),
+            Causality::Local => Some("local variable"),
+            _ if info.variability == Variability::Constant => Some("constant"),
+            _ => None,
+        };
+        if let Some(kind) = kind {
+            return Err(format!("cannot set {kind} '{}': only inputs and parameters can be set", info.name));
+        }
+        let ok = match (self.life, info.causality) {
+            (LifeState::Instantiated | LifeState::InitializationMode, _) => true,
+            (LifeState::StepComplete, Causality::Input) => true,
+            (LifeState::StepComplete, Causality::Parameter) => info.variability == Variability::Tunable,
+            _ => false,
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(format!(
+                "setting the {:?} {:?} '{}' is not allowed in state {}",
+                info.variability,
+                info.causality,
+                info.name,
+                self.life.name()
+            ))
+        }
+    }
+
+    /// Sets values of one type, all or nothing: every value is checked before any is stored.
+    pub fn set(
+        &mut self,
+        vrs: &[fmi2ValueReference],
+        new_values: Vec<Value>,
+        expected: VarType,
+    ) -> Result<(), String> {
+        let mut checked = Vec::with_capacity(vrs.len());
+        for (vr, value) in vrs.iter().zip(new_values) {
+            let info = self.variable(*vr, expected)?;
+            self.settable(info)?;
+            match &value {
+                Value::Real(v) => info.check_range(*v)?,
+                Value::Integer(v) => info.check_range(f64::from(*v))?,
+                _ => {}
+            }
+            checked.push((*vr as usize, info, value));
+        }
+        for (vr, info, value) in checked {
+            if info.causality == Causality::Parameter {
+                self.model_ready = false;
+            }
+            self.values.set(vr, value);
+        }
+        self.outputs_dirty = true;
+        Ok(())
+    }
+
+    /// Keeps the strings alive until the next fmi2GetString and returns pointers to them.
+    pub fn keep_strings(&mut self, strings: Vec<String>) -> Vec<fmi2String> {
+        self.string_buffer =
+            strings.into_iter().map(|s| CString::new(s.replace('\0', " ")).unwrap_or_default()).collect();
+        self.string_buffer.iter().map(|s| s.as_ptr()).collect()
+    }
+
+    // ----- stepping -----
+
+    pub fn do_step(&mut self, current_time: f64, step: f64) -> Result<(), String> {
+        if !step.is_finite() || step <= 0.0 {
+            return Err(format!("communication step size {step} must be positive and finite"));
+        }
+        if !current_time.is_finite() {
+            return Err(format!("currentCommunicationPoint {current_time} is not finite"));
+        }
+        let tolerance = 1e-9 * self.time.abs().max(1.0);
+        if (current_time - self.time).abs() > tolerance {
+            return Err(format!(
+                "currentCommunicationPoint {current_time} differs from the FMU's time {}",
+                self.time
+            ));
+        }
+        if let Some(stop) = self.stop_time {
+            if current_time + step > stop + 1e-9 * stop.abs().max(1.0) {
+                return Err(format!("a step to {} goes beyond the stop time {stop}", current_time + step));
+            }
+        }
+        if let Err(e) = self.model.do_step(current_time, step, &self.values) {
+            self.life = LifeState::Error;
+            return Err(format!("the step from t = {current_time} failed: {e}"));
+        }
+        self.time = current_time + step;
+        self.outputs_dirty = true;
+        self.log_debug("logAll", &format!("stepped to t = {}", self.time));
+        Ok(())
+    }
+
+    // ----- FMU state -----
+
+    fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            values: self.values.clone(),
+            states: self.model.states().to_vec(),
+            model: Some(self.model.clone_box()),
+            life: self.life,
+            time: self.time,
+            stop_time: self.stop_time,
+            model_ready: self.model_ready,
+        }
+    }
+
+    fn own_snapshot<'s>(&self, pointer: fmi2FMUstate) -> Result<&'s Snapshot, String> {
+        if pointer.is_null() {
+            return Err("the FMU state is a null pointer".into());
+        }
+        if !self.snapshots.contains(&(pointer as usize)) {
+            return Err("the FMU state was not made by this instance, or was already freed".into());
+        }
+        // SAFETY: the address is one of our live boxes.
+        Ok(unsafe { &*(pointer as *const Snapshot) })
+    }
+
+    fn keep_snapshot(&mut self, snapshot: Snapshot) -> fmi2FMUstate {
+        let pointer = Box::into_raw(Box::new(snapshot));
+        self.snapshots.push(pointer as usize);
+        pointer as fmi2FMUstate
+    }
+
+    /// fmi2GetFMUstate: a new snapshot, or an existing one of ours overwritten.
+    pub fn get_fmu_state(&mut self, existing: fmi2FMUstate) -> Result<fmi2FMUstate, String> {
+        let snapshot = self.snapshot();
+        if existing.is_null() {
+            return Ok(self.keep_snapshot(snapshot));
+        }
+        self.own_snapshot(existing)?;
+        // SAFETY: checked to be one of our live boxes; nothing else borrows it now.
+        unsafe { *(existing as *mut Snapshot) = snapshot };
+        Ok(existing)
+    }
+
+    pub fn set_fmu_state(&mut self, pointer: fmi2FMUstate) -> Result<(), String> {
+        let snapshot = self.own_snapshot(pointer)?;
+        let model = match &snapshot.model {
+            Some(model) => model.clone_box(),
+            // A de-serialized snapshot carries data only: rebuild the model from its parameters.
+            None => {
+                let mut model = (self.entry.create)();
+                if snapshot.model_ready {
+                    model.initialize(&snapshot.values)?;
+                }
+                model.set_states(&snapshot.states)?;
+                model
+            }
+        };
+        let mut values = self.values.clone();
+        values.replace_all(snapshot.values.slots().to_vec())?;
+        self.model = model;
+        self.values = values;
+        self.life = snapshot.life;
+        self.time = snapshot.time;
+        self.stop_time = snapshot.stop_time;
+        self.model_ready = snapshot.model_ready;
+        self.outputs_dirty = true;
+        Ok(())
+    }
+
+    pub fn free_fmu_state(&mut self, pointer: fmi2FMUstate) -> Result<(), String> {
+        if pointer.is_null() {
+            return Ok(());
+        }
+        self.own_snapshot(pointer)?;
+        self.snapshots.retain(|a| *a != pointer as usize);
+        // SAFETY: one of our live boxes, now removed from the list.
+        drop(unsafe { Box::from_raw(pointer as *mut Snapshot) });
+        Ok(())
+    }
+
+    pub fn serialize_fmu_state(&self, pointer: fmi2FMUstate) -> Result<Vec<u8>, String> {
+        let snapshot = self.own_snapshot(pointer)?;
+        Ok(state::serialize(self.info(), snapshot))
+    }
+
+    pub fn deserialize_fmu_state(&mut self, bytes: &[u8]) -> Result<fmi2FMUstate, String> {
+        let snapshot = state::deserialize(self.info(), bytes)?;
+        Ok(self.keep_snapshot(snapshot))
+    }
+}
+
+/// Reads a C string argument, refusing null and invalid UTF-8.
+///
+/// # Safety
+/// `text` must be null or point to a NUL-terminated string.
+pub unsafe fn c_str<'a>(text: fmi2String, argument: &str) -> Result<&'a str, String> {
+    if text.is_null() {
+        return Err(format!("argument '{argument}' is a null pointer"));
+    }
+    CStr::from_ptr(text).to_str().map_err(|_| format!("argument '{argument}' is not valid UTF-8"))
+}

@@ -1,0 +1,75 @@
+//! The road bump of eq. (1): y(t) = H/2 (1 - cos(2 pi v t / L)) for 0 <= t <= L/v, else 0,
+//! met by the front wheel at `bump_time` and by the rear wheel (b1 + b2)/v later.
+
+use std::f64::consts::PI;
+
+/// One wheel's encounter with the cosine bump.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BumpEncounter {
+    /// Bump height H, m.
+    pub height: f64,
+    /// When the wheel reaches the bump, s.
+    pub start: f64,
+    /// How long the wheel is on the bump, L / v, s.
+    pub duration: f64,
+    /// 2 pi v / L, rad/s.
+    pub angular_frequency: f64,
+}
+
+impl BumpEncounter {
+    pub fn new(height: f64, length: f64, speed: f64, start: f64) -> BumpEncounter {
+        BumpEncounter { height, start, duration: length / speed, angular_frequency: 2.0 * PI * speed / length }
+    }
+
+    pub fn end(&self) -> f64 {
+        self.start + self.duration
+    }
+
+    /// Road height under the wheel at `time` (eq. 1).
+    pub fn height_at(&self, time: f64) -> f64 {
+        if self.is_on_bump(time) {
+            0.5 * self.height * (1.0 - (self.angular_frequency * (time - self.start)).cos())
+        } else {
+            0.0
+        }
+    }
+
+    pub fn is_on_bump(&self, time: f64) -> bool {
+        time >= self.start && time <= self.end()
+    }
+
+    /// (cos, sin) of the bump's phase at `time`: the initial value of its exosystem.
+    pub fn phase(&self, time: f64) -> (f64, f64) {
+        let angle = self.angular_frequency * (time - self.start);
+        (angle.cos(), angle.sin())
+    }
+}
+
+/// The bump under both wheels.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RoadBump {
+    pub front: BumpEncounter,
+    pub rear: BumpEncounter,
+}
+
+impl RoadBump {
+    /// The paper's scenario with the rear wheel delayed by (b1 + b2)/speed when `rear_delay`.
+    pub fn new(height: f64, length: f64, speed: f64, front_time: f64, wheelbase: f64, rear_delay: bool) -> RoadBump {
+        let rear_time = if rear_delay { front_time + wheelbase / speed } else { front_time };
+        RoadBump {
+            front: BumpEncounter::new(height, length, speed, front_time),
+            rear: BumpEncounter::new(height, length, speed, rear_time),
+        }
+    }
+
+    /// Times inside (from, to) where the road input changes form: a step must be split there.
+    pub fn breakpoints_within(&self, from: f64, to: f64) -> Vec<f64> {
+        let mut points: Vec<f64> = [self.front.start, self.front.end(), self.rear.start, self.rear.end()]
+            .into_iter()
+            .filter(|t| *t > from && *t < to)
+            .collect();
+        points.sort_by(f64::total_cmp);
+        points.dedup();
+        points
+    }
+}

@@ -1,0 +1,46 @@
+//! The one trait every FMU implements. The FMI runtime (`crate::fmi2`) talks to models only
+//! through it; models know nothing about C, value-reference checks or the state machine.
+
+use crate::fmi2::variables::{ModelInfo, Values};
+
+/// A model behind an FMU: parameters and inputs come in through `Values` (indexed by the
+/// generated value-reference constants), outputs go out through it.
+pub trait Model: Send + ModelClone {
+    /// Builds the model from its parameters (matrices, controller design). Called when
+    /// initialization ends, and earlier if outputs are read in initialization mode. An `Err`
+    /// refuses the parameters with its message. Resizes the states if their number changed.
+    fn initialize(&mut self, values: &Values) -> Result<(), String>;
+
+    /// The continuous states, in the model's own order.
+    fn states(&self) -> &[f64];
+
+    /// Overwrites the continuous states (restoring an FMU state).
+    fn set_states(&mut self, states: &[f64]) -> Result<(), String>;
+
+    /// The continuous-time right-hand side dx/dt = f(t, x, inputs), for Model Exchange and for
+    /// checking the stepping against an independent integration.
+    fn derivatives(&self, time: f64, states: &[f64], values: &Values, derivatives: &mut [f64]);
+
+    /// Writes the outputs (and calculated parameters) at `time` from the states and the inputs.
+    fn update_outputs(&self, time: f64, values: &mut Values);
+
+    /// Advances the states from `time` to `time + step` with the inputs held constant.
+    fn do_step(&mut self, time: f64, step: f64, values: &Values) -> Result<(), String>;
+}
+
+/// Cloning a boxed model (FMU state snapshots are clones of the model).
+pub trait ModelClone {
+    fn clone_box(&self) -> Box<dyn Model>;
+}
+
+impl<T: Model + Clone + 'static> ModelClone for T {
+    fn clone_box(&self) -> Box<dyn Model> {
+        Box::new(self.clone())
+    }
+}
+
+/// An FMU type: its generated interface and how to make a fresh model of it.
+pub struct ModelEntry {
+    pub info: &'static ModelInfo,
+    pub create: fn() -> Box<dyn Model>,
+}
