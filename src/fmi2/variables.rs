@@ -81,6 +81,13 @@ pub struct ModelInfo {
     pub log_categories: &'static [&'static str],
 }
 
+impl ModelInfo {
+    /// The value reference of the variable called `name`.
+    pub fn index_of(&self, name: &str) -> Option<usize> {
+        self.variables.iter().position(|v| v.name == name)
+    }
+}
+
 /// The current value of a variable.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Value {

@@ -90,7 +90,7 @@ impl HalfCarModel {
 
 impl Model for HalfCarModel {
     fn initialize(&mut self, values: &Values) -> Result<(), String> {
-        let parameters = HalfCarParameters::from_values(values);
+        let parameters = HalfCarParameters::from_values(&crate::generated::halfcar::INFO, values);
         parameters.validate()?;
         let bump = RoadBump::new(
             values.real(vr::BUMP_HEIGHT),

@@ -17,8 +17,7 @@
 //! `c_tr` (rear wheel damping to ground on the absolute wheel velocity) is what the printed
 //! A(4,4) = -28.6 needs; the road enters through the tyre stiffness only (E of eq. 4).
 
-use crate::fmi2::variables::Values;
-use crate::generated::halfcar as vr;
+use crate::fmi2::variables::{ModelInfo, Values};
 use crate::lti::StateSpace;
 use nalgebra::DMatrix;
 
@@ -90,23 +89,25 @@ pub struct HalfCarMatrices {
 }
 
 impl HalfCarParameters {
-    /// Reads the parameters of an FMU whose variable table has the HalfCar parameter names
-    /// (the plant and every controller that designs for it share the same names).
-    pub fn from_values(values: &Values) -> HalfCarParameters {
+    /// Reads the parameters, by name, from any FMU whose variable table has the HalfCar
+    /// parameter names (the plant and every controller that designs for it share them).
+    /// A missing name reads as NaN, which `validate` refuses.
+    pub fn from_values(info: &ModelInfo, values: &Values) -> HalfCarParameters {
+        let real = |name: &str| info.index_of(name).map(|vr| values.real(vr)).unwrap_or(f64::NAN);
         HalfCarParameters {
-            m_b: values.real(vr::M_B),
-            i_pitch: values.real(vr::I_PITCH),
-            b1: values.real(vr::B1),
-            b2: values.real(vr::B2),
-            k_sf: values.real(vr::K_SF),
-            c_sf: values.real(vr::C_SF),
-            k_sr: values.real(vr::K_SR),
-            c_sr: values.real(vr::C_SR),
-            m_wf: values.real(vr::M_WF),
-            m_wr: values.real(vr::M_WR),
-            k_tf: values.real(vr::K_TF),
-            k_tr: values.real(vr::K_TR),
-            c_tr: values.real(vr::C_TR),
+            m_b: real("m_b"),
+            i_pitch: real("I_pitch"),
+            b1: real("b1"),
+            b2: real("b2"),
+            k_sf: real("k_sf"),
+            c_sf: real("c_sf"),
+            k_sr: real("k_sr"),
+            c_sr: real("c_sr"),
+            m_wf: real("m_wf"),
+            m_wr: real("m_wr"),
+            k_tf: real("k_tf"),
+            k_tr: real("k_tr"),
+            c_tr: real("c_tr"),
         }
     }
 
