@@ -1,0 +1,349 @@
+//! The exported C ABI, called in-process exactly as an importer calls it: state machine,
+//! argument checks, FMU state, reset and independence of instances.
+
+use halfcar_fmu::fmi2::abi::*;
+use halfcar_fmu::fmi2::types::*;
+use halfcar_fmu::generated::halfcar as vr;
+use std::ffi::{c_char, c_void, CStr, CString};
+use std::ptr::{null, null_mut};
+use std::sync::Mutex;
+
+/// Messages logged to one instance: (status, category, message).
+type Log = Mutex<Vec<(fmi2Status, String, String)>>;
+
+extern "C" fn record(env: *mut c_void, _name: fmi2String, status: fmi2Status, category: fmi2String, message: fmi2String) {
+    // SAFETY: env is the &Log we handed to fmi2Instantiate; strings are NUL-terminated.
+    let log = unsafe { &*(env as *const Log) };
+    let text = |p: *const c_char| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned();
+    log.lock().unwrap().push((status, text(category), text(message)));
+}
+
+/// An instance with a recording logger. The logger type of the standard is variadic, which
+/// stable Rust cannot define; a non-variadic function called with no extra arguments is what
+/// every ctypes-based importer (fmpy) passes as well.
+struct Fmu {
+    component: fmi2Component,
+    log: Box<Log>,
+}
+
+fn callbacks(log: &Log) -> fmi2CallbackFunctions {
+    fmi2CallbackFunctions {
+        // SAFETY: see the note on `Fmu`.
+        logger: Some(unsafe { std::mem::transmute::<*const (), unsafe extern "C" fn(*mut c_void, fmi2String, fmi2Status, fmi2String, fmi2String, ...)>(record as *const ()) }),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: log as *const Log as *mut c_void,
+    }
+}
+
+impl Fmu {
+    fn try_new(guid: &str, kind: fmi2Type) -> (Option<Fmu>, Vec<String>) {
+        let log: Box<Log> = Box::default();
+        let functions = callbacks(&log);
+        let name = CString::new("test").unwrap();
+        let guid = CString::new(guid).unwrap();
+        let component = unsafe { fmi2Instantiate(name.as_ptr(), kind, guid.as_ptr(), null(), &functions, 0, 0) };
+        let messages = log.lock().unwrap().iter().map(|m| m.2.clone()).collect();
+        ((!component.is_null()).then_some(Fmu { component, log }), messages)
+    }
+
+    fn new() -> Fmu {
+        Fmu::try_new(halfcar_fmu::generated::halfcar::INFO.guid, fmi2CoSimulation).0.expect("instantiate")
+    }
+
+    fn initialized(parameters: &[(usize, f64)]) -> Fmu {
+        let fmu = Fmu::new();
+        unsafe {
+            assert_eq!(fmi2SetupExperiment(fmu.component, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+            for (reference, value) in parameters {
+                assert_eq!(fmu.set_real(*reference, *value), fmi2OK);
+            }
+            assert_eq!(fmi2EnterInitializationMode(fmu.component), fmi2OK);
+            assert_eq!(fmi2ExitInitializationMode(fmu.component), fmi2OK);
+        }
+        fmu
+    }
+
+    fn set_real(&self, reference: usize, value: f64) -> fmi2Status {
+        let reference = reference as fmi2ValueReference;
+        unsafe { fmi2SetReal(self.component, &reference, 1, &value) }
+    }
+
+    fn real(&self, reference: usize) -> f64 {
+        let reference = reference as fmi2ValueReference;
+        let mut value = f64::NAN;
+        assert_eq!(unsafe { fmi2GetReal(self.component, &reference, 1, &mut value) }, fmi2OK);
+        value
+    }
+
+    fn step(&self, time: f64, step: f64) -> fmi2Status {
+        unsafe { fmi2DoStep(self.component, time, step, 1) }
+    }
+
+    /// Steps from `from` for `count` steps and returns x_b and phi after each.
+    fn run(&self, from: f64, step: f64, count: usize) -> Vec<(f64, f64)> {
+        (0..count)
+            .map(|i| {
+                assert_eq!(self.step(from + i as f64 * step, step), fmi2OK);
+                (self.real(vr::X_B), self.real(vr::PHI))
+            })
+            .collect()
+    }
+
+    /// The last error message, which must be in category logStatusError.
+    fn last_error(&self) -> String {
+        let log = self.log.lock().unwrap();
+        let (status, category, message) = log.last().cloned().expect("a logged message");
+        assert_eq!(status, fmi2Error);
+        assert_eq!(category, "logStatusError");
+        message
+    }
+}
+
+impl Drop for Fmu {
+    fn drop(&mut self) {
+        unsafe { fmi2FreeInstance(self.component) };
+    }
+}
+
+#[test]
+fn do_step_before_initialization_is_refused() {
+    let fmu = Fmu::new();
+    assert_eq!(fmu.step(0.0, 1e-3), fmi2Error);
+    assert!(fmu.last_error().contains("fmi2DoStep is not allowed in state Instantiated"), "{}", fmu.last_error());
+    // Nothing is lost: the instance still initializes and steps.
+    unsafe {
+        assert_eq!(fmi2EnterInitializationMode(fmu.component), fmi2OK);
+        assert_eq!(fmi2ExitInitializationMode(fmu.component), fmi2OK);
+    }
+    assert_eq!(fmu.step(0.0, 1e-3), fmi2OK);
+}
+
+#[test]
+fn calls_out_of_sequence_are_refused() {
+    let fmu = Fmu::initialized(&[]);
+    unsafe {
+        assert_eq!(fmi2EnterInitializationMode(fmu.component), fmi2Error);
+        assert_eq!(fmi2SetupExperiment(fmu.component, 0, 0.0, 0.0, 0, 0.0), fmi2Error);
+        assert_eq!(fmi2CancelStep(fmu.component), fmi2Error);
+        assert_eq!(fmi2Terminate(fmu.component), fmi2OK);
+        assert_eq!(fmu.step(0.0, 1e-3), fmi2Error);
+        assert!(fmu.last_error().contains("not allowed in state Terminated"));
+    }
+}
+
+#[test]
+fn null_component_and_null_arguments_are_refused() {
+    let reference: fmi2ValueReference = 0;
+    let mut value = 0.0;
+    unsafe {
+        assert_eq!(fmi2DoStep(null_mut(), 0.0, 1e-3, 1), fmi2Error);
+        assert_eq!(fmi2GetReal(null_mut(), &reference, 1, &mut value), fmi2Error);
+        assert_eq!(fmi2Reset(null_mut()), fmi2Error);
+        fmi2FreeInstance(null_mut());
+        let fmu = Fmu::initialized(&[]);
+        assert_eq!(fmi2GetReal(fmu.component, null(), 1, &mut value), fmi2Error);
+        assert!(fmu.last_error().contains("argument 'vr' is a null pointer"));
+        assert_eq!(fmi2GetReal(fmu.component, &reference, 1, null_mut()), fmi2Error);
+        assert_eq!(fmi2SetReal(fmu.component, &reference, 1, null()), fmi2Error);
+        assert_eq!(fmi2GetFMUstate(fmu.component, null_mut()), fmi2Error);
+        assert_eq!(fmi2SerializedFMUstateSize(fmu.component, null_mut(), &mut 0), fmi2Error);
+        // Zero-length arrays may be null.
+        assert_eq!(fmi2GetReal(fmu.component, null(), 0, null_mut()), fmi2OK);
+        let functions = callbacks(&fmu.log);
+        let guid = CString::new(halfcar_fmu::generated::halfcar::INFO.guid).unwrap();
+        assert!(fmi2Instantiate(null(), fmi2CoSimulation, guid.as_ptr(), null(), &functions, 0, 0).is_null());
+        assert!(fmi2Instantiate(c"x".as_ptr(), fmi2CoSimulation, guid.as_ptr(), null(), null(), 0, 0).is_null());
+    }
+}
+
+#[test]
+fn bad_values_are_refused_and_nothing_is_stored() {
+    let fmu = Fmu::new();
+    let cases: [(usize, f64, &str); 5] = [
+        (vr::M_B, -1.0, "out of range"),
+        (vr::M_B, 0.0, "out of range"),
+        (vr::K_TF, -5.0, "out of range"),
+        (vr::U1, f64::NAN, "not finite"),
+        (vr::U2, f64::INFINITY, "not finite"),
+    ];
+    for (reference, value, expected) in cases {
+        assert_eq!(fmu.set_real(reference, value), fmi2Error);
+        assert!(fmu.last_error().contains(expected), "{}", fmu.last_error());
+    }
+    // All or nothing: a valid u1 together with an invalid m_b stores neither.
+    let references = [vr::U1 as fmi2ValueReference, vr::M_B as fmi2ValueReference];
+    let values = [500.0, -3.0];
+    assert_eq!(unsafe { fmi2SetReal(fmu.component, references.as_ptr(), 2, values.as_ptr()) }, fmi2Error);
+    unsafe {
+        assert_eq!(fmi2EnterInitializationMode(fmu.component), fmi2OK);
+    }
+    assert_eq!(fmu.real(vr::U1), 0.0);
+    assert_eq!(fmu.real(vr::M_B), 1794.01);
+}
+
+#[test]
+fn wrong_variables_and_types_are_refused() {
+    let fmu = Fmu::initialized(&[]);
+    assert_eq!(fmu.set_real(vr::X_B, 1.0), fmi2Error);
+    assert!(fmu.last_error().contains("cannot set output 'x_b'"));
+    assert_eq!(fmu.set_real(vr::M_B, 1500.0), fmi2Error);
+    assert!(fmu.last_error().contains("not allowed in state StepComplete"), "{}", fmu.last_error());
+    let unknown: fmi2ValueReference = 999;
+    let mut value = 0.0;
+    assert_eq!(unsafe { fmi2GetReal(fmu.component, &unknown, 1, &mut value) }, fmi2Error);
+    assert!(fmu.last_error().contains("unknown value reference 999"));
+    let real_reference = vr::X_B as fmi2ValueReference;
+    let mut integer = 0;
+    assert_eq!(unsafe { fmi2GetInteger(fmu.component, &real_reference, 1, &mut integer) }, fmi2Error);
+    assert!(fmu.last_error().contains("not of type Integer"));
+    let boolean_reference = vr::REAR_DELAY_ENABLED as fmi2ValueReference;
+    let mut flag = 0;
+    assert_eq!(unsafe { fmi2GetBoolean(fmu.component, &boolean_reference, 1, &mut flag) }, fmi2OK);
+    assert_eq!(flag, fmi2True);
+    for step in [0.0, -1e-3, f64::NAN] {
+        assert_eq!(fmu.step(0.0, step), fmi2Error);
+        assert!(fmu.last_error().contains("step size"));
+    }
+    assert_eq!(fmu.step(0.5, 1e-3), fmi2Error);
+    assert!(fmu.last_error().contains("differs from the FMU's time"));
+    assert_eq!(fmu.step(0.0, 1e-3), fmi2OK);
+}
+
+#[test]
+fn instantiate_refuses_a_wrong_guid_and_model_exchange() {
+    let (fmu, log) = Fmu::try_new("{00000000-0000-0000-0000-000000000000}", fmi2CoSimulation);
+    assert!(fmu.is_none());
+    assert!(log.iter().any(|m| m.contains("GUID mismatch")), "{log:?}");
+    let (fmu, log) = Fmu::try_new(halfcar_fmu::generated::halfcar::INFO.guid, fmi2ModelExchange);
+    assert!(fmu.is_none());
+    assert!(log.iter().any(|m| m.contains("does not support Model Exchange")), "{log:?}");
+}
+
+#[test]
+fn restored_fmu_state_continues_bit_for_bit() {
+    let fmu = Fmu::initialized(&[]);
+    fmu.run(0.0, 1e-3, 2900);
+    let mut state: fmi2FMUstate = null_mut();
+    assert_eq!(unsafe { fmi2GetFMUstate(fmu.component, &mut state) }, fmi2OK);
+    let first = fmu.run(2.9, 1e-3, 400);
+    assert_eq!(unsafe { fmi2SetFMUstate(fmu.component, state) }, fmi2OK);
+    let second = fmu.run(2.9, 1e-3, 400);
+    assert_eq!(first, second);
+    assert!(first.iter().any(|(x_b, _)| x_b.abs() > 1e-3), "the bump must be inside the compared run");
+
+    // Serialized into a fresh instance, the state continues identically too.
+    let mut size = 0;
+    assert_eq!(unsafe { fmi2SerializedFMUstateSize(fmu.component, state, &mut size) }, fmi2OK);
+    let mut bytes = vec![0 as fmi2Byte; size];
+    assert_eq!(unsafe { fmi2SerializeFMUstate(fmu.component, state, bytes.as_mut_ptr(), size) }, fmi2OK);
+    let other = Fmu::initialized(&[]);
+    let mut restored: fmi2FMUstate = null_mut();
+    unsafe {
+        assert_eq!(fmi2DeSerializeFMUstate(other.component, bytes.as_ptr(), size, &mut restored), fmi2OK);
+        assert_eq!(fmi2SetFMUstate(other.component, restored), fmi2OK);
+        assert_eq!(fmi2FreeFMUstate(other.component, &mut restored), fmi2OK);
+        assert!(restored.is_null());
+    }
+    assert_eq!(other.run(2.9, 1e-3, 400), first);
+    unsafe { assert_eq!(fmi2FreeFMUstate(fmu.component, &mut state), fmi2OK) };
+}
+
+#[test]
+fn broken_or_foreign_serialized_states_are_refused() {
+    let fmu = Fmu::initialized(&[]);
+    let mut state: fmi2FMUstate = null_mut();
+    let mut size = 0;
+    unsafe {
+        assert_eq!(fmi2GetFMUstate(fmu.component, &mut state), fmi2OK);
+        assert_eq!(fmi2SerializedFMUstateSize(fmu.component, state, &mut size), fmi2OK);
+    }
+    let mut bytes = vec![0 as fmi2Byte; size];
+    unsafe { assert_eq!(fmi2SerializeFMUstate(fmu.component, state, bytes.as_mut_ptr(), size), fmi2OK) };
+    let mut flipped = bytes.clone();
+    flipped[size / 2] ^= 0x10;
+    let mut foreign = bytes.clone();
+    foreign[30] ^= 0x01; // inside the GUID
+    let garbage = vec![7 as fmi2Byte; size];
+    let cases: [(&[fmi2Byte], &str); 5] = [
+        (&bytes[..size - 9], "invalid"),
+        (&flipped, "checksum"),
+        (&foreign, "belongs to GUID"),
+        (&garbage, "marker"),
+        (&bytes[..4], "marker"),
+    ];
+    for (blob, expected) in cases {
+        let mut restored: fmi2FMUstate = null_mut();
+        let status = unsafe { fmi2DeSerializeFMUstate(fmu.component, blob.as_ptr(), blob.len(), &mut restored) };
+        assert_eq!(status, fmi2Error);
+        assert!(restored.is_null());
+        assert!(fmu.last_error().contains(expected), "{expected}: {}", fmu.last_error());
+    }
+    // A pointer that is not one of our states is refused, not dereferenced.
+    let mut not_a_state = 0u64;
+    let status = unsafe { fmi2SetFMUstate(fmu.component, &mut not_a_state as *mut u64 as fmi2FMUstate) };
+    assert_eq!(status, fmi2Error);
+    assert!(fmu.last_error().contains("not made by this instance"));
+    unsafe { assert_eq!(fmi2FreeFMUstate(fmu.component, &mut state), fmi2OK) };
+}
+
+#[test]
+fn reset_then_rerun_equals_a_fresh_instance() {
+    let fresh = Fmu::initialized(&[(vr::BUMP_HEIGHT, 0.05)]);
+    let expected = fresh.run(0.0, 1e-2, 400);
+    let reused = Fmu::initialized(&[(vr::BUMP_HEIGHT, 0.08), (vr::SPEED, 10.0)]);
+    reused.run(0.0, 1e-2, 350);
+    unsafe {
+        assert_eq!(fmi2Reset(reused.component), fmi2OK);
+        assert_eq!(fmi2SetupExperiment(reused.component, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+    }
+    assert_eq!(reused.set_real(vr::BUMP_HEIGHT, 0.05), fmi2OK);
+    unsafe {
+        assert_eq!(fmi2EnterInitializationMode(reused.component), fmi2OK);
+        assert_eq!(fmi2ExitInitializationMode(reused.component), fmi2OK);
+    }
+    assert_eq!(reused.run(0.0, 1e-2, 400), expected);
+}
+
+#[test]
+fn instances_on_two_threads_are_independent() {
+    let serial: Vec<Vec<(f64, f64)>> =
+        [0.1, 0.05].iter().map(|h| Fmu::initialized(&[(vr::BUMP_HEIGHT, *h)]).run(0.0, 1e-3, 4000)).collect();
+    let threads: Vec<_> = [0.1, 0.05]
+        .into_iter()
+        .map(|h| std::thread::spawn(move || Fmu::initialized(&[(vr::BUMP_HEIGHT, h)]).run(0.0, 1e-3, 4000)))
+        .collect();
+    let parallel: Vec<Vec<(f64, f64)>> = threads.into_iter().map(|t| t.join().unwrap()).collect();
+    assert_eq!(serial, parallel);
+    // Linear in the bump height: half the bump, half the response.
+    let peak = |run: &Vec<(f64, f64)>| run.iter().map(|(x, _)| x.abs()).fold(0.0, f64::max);
+    let ratio = peak(&serial[1]) / peak(&serial[0]);
+    assert!((ratio - 0.5).abs() < 1e-9, "{ratio}");
+}
+
+#[test]
+fn outputs_follow_inputs_before_the_step() {
+    let fmu = Fmu::initialized(&[]);
+    // a_b depends directly on u1 + u2 (eq. 3, B row 8 = 1/m_b).
+    assert_eq!(fmu.set_real(vr::U1, 1000.0), fmi2OK);
+    assert_eq!(fmu.set_real(vr::U2, 794.01), fmi2OK);
+    assert!((fmu.real(vr::A_B) - 1794.01 / 1794.01).abs() < 1e-12);
+    assert_eq!(fmu.set_real(vr::ROAD_FRONT, 0.02), fmi2OK);
+    assert!((fmu.real(vr::TYRE_DEFLECTION_FRONT) + 0.02).abs() < 1e-15);
+}
+
+#[test]
+fn debug_logging_categories_are_checked() {
+    let fmu = Fmu::initialized(&[]);
+    let known = CString::new("logEvents").unwrap();
+    let unknown = CString::new("logNothing").unwrap();
+    unsafe {
+        assert_eq!(fmi2SetDebugLogging(fmu.component, 1, 1, &known.as_ptr()), fmi2OK);
+        assert_eq!(fmi2SetDebugLogging(fmu.component, 1, 1, &unknown.as_ptr()), fmi2Error);
+        assert!(fmu.last_error().contains("unknown log category 'logNothing'"));
+        assert_eq!(fmi2Terminate(fmu.component), fmi2OK);
+    }
+    let log = fmu.log.lock().unwrap();
+    assert!(log.iter().any(|(s, c, m)| *s == fmi2OK && c == "logEvents" && m.contains("terminated")), "{log:?}");
+}
