@@ -15,6 +15,7 @@
 pub mod fmi2;
 pub mod halfcar;
 pub mod lti;
+pub mod master;
 pub mod model;
 pub mod models;
 

@@ -1,0 +1,312 @@
+//! Loading a packaged `.fmu` exactly as an importing tool does: unzip it, read its
+//! modelDescription.xml, dlopen `binaries/linux64/<modelIdentifier>.so`, look up the FMI 2.0
+//! functions, and drive an instance through them.
+
+use crate::fmi2::types::*;
+use serde::Deserialize;
+use std::collections::HashMap;
+use std::ffi::{c_void, CStr, CString};
+use std::path::{Path, PathBuf};
+use std::ptr::null;
+
+#[derive(Deserialize)]
+struct ModelDescriptionXml {
+    #[serde(rename = "@guid")]
+    guid: String,
+    #[serde(rename = "CoSimulation")]
+    co_simulation: CoSimulationXml,
+    #[serde(rename = "ModelVariables")]
+    model_variables: ModelVariablesXml,
+}
+
+#[derive(Deserialize)]
+struct CoSimulationXml {
+    #[serde(rename = "@modelIdentifier")]
+    model_identifier: String,
+}
+
+#[derive(Deserialize)]
+struct ModelVariablesXml {
+    #[serde(rename = "ScalarVariable", default)]
+    variables: Vec<ScalarVariableXml>,
+}
+
+#[derive(Deserialize)]
+struct ScalarVariableXml {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "@valueReference")]
+    value_reference: u32,
+    #[serde(rename = "@causality", default)]
+    causality: Option<String>,
+}
+
+/// What the master needs from a modelDescription.xml.
+#[derive(Clone, Debug)]
+pub struct ModelDescription {
+    pub guid: String,
+    pub model_identifier: String,
+    /// name -> (value reference, causality)
+    pub variables: HashMap<String, (fmi2ValueReference, String)>,
+    /// Output names in declaration order.
+    pub outputs: Vec<String>,
+}
+
+impl ModelDescription {
+    pub fn parse(text: &str) -> Result<ModelDescription, String> {
+        let xml: ModelDescriptionXml =
+            serde_xml_rs::from_str(text).map_err(|e| format!("modelDescription.xml: {e}"))?;
+        let mut variables = HashMap::new();
+        let mut outputs = Vec::new();
+        for v in xml.model_variables.variables {
+            let causality = v.causality.unwrap_or_else(|| "local".into());
+            if causality == "output" {
+                outputs.push(v.name.clone());
+            }
+            variables.insert(v.name, (v.value_reference, causality));
+        }
+        Ok(ModelDescription { guid: xml.guid, model_identifier: xml.co_simulation.model_identifier, variables, outputs })
+    }
+
+    pub fn reference(&self, name: &str) -> Result<fmi2ValueReference, String> {
+        self.variables
+            .get(name)
+            .map(|(vr, _)| *vr)
+            .ok_or_else(|| format!("{} has no variable '{name}'", self.model_identifier))
+    }
+}
+
+type GetRealFn = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Real) -> fmi2Status;
+type SetRealFn = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Real) -> fmi2Status;
+type InstantiateFn = unsafe extern "C" fn(
+    fmi2String,
+    fmi2Type,
+    fmi2String,
+    fmi2String,
+    *const fmi2CallbackFunctions,
+    fmi2Boolean,
+    fmi2Boolean,
+) -> fmi2Component;
+type SetupExperimentFn = unsafe extern "C" fn(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean, fmi2Real) -> fmi2Status;
+type ComponentFn = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
+type DoStepFn = unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean) -> fmi2Status;
+type FreeInstanceFn = unsafe extern "C" fn(fmi2Component);
+
+/// The FMI functions the master calls, looked up with dlsym.
+struct Functions {
+    instantiate: InstantiateFn,
+    free_instance: FreeInstanceFn,
+    setup_experiment: SetupExperimentFn,
+    enter_initialization_mode: ComponentFn,
+    exit_initialization_mode: ComponentFn,
+    terminate: ComponentFn,
+    get_real: GetRealFn,
+    set_real: SetRealFn,
+    do_step: DoStepFn,
+}
+
+/// An unzipped, dlopen-ed FMU. Dropping it closes the library and removes the unzipped files.
+pub struct LoadedFmu {
+    pub description: ModelDescription,
+    unzipped: PathBuf,
+    library: *mut c_void,
+    functions: Functions,
+}
+
+static UNZIP_COUNTER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+fn unzip(fmu: &Path, into: &Path) -> Result<(), String> {
+    let file = std::fs::File::open(fmu).map_err(|e| format!("{}: {e}", fmu.display()))?;
+    let mut archive = zip::ZipArchive::new(file).map_err(|e| format!("{}: {e}", fmu.display()))?;
+    archive.extract(into).map_err(|e| format!("{}: cannot unzip: {e}", fmu.display()))
+}
+
+/// The last dlerror() message.
+fn dl_error() -> String {
+    // SAFETY: dlerror returns null or a NUL-terminated string owned by libc.
+    unsafe {
+        let message = libc::dlerror();
+        if message.is_null() {
+            "unknown dl error".into()
+        } else {
+            CStr::from_ptr(message).to_string_lossy().into_owned()
+        }
+    }
+}
+
+impl LoadedFmu {
+    pub fn load(fmu: &Path) -> Result<LoadedFmu, String> {
+        let unzipped = std::env::temp_dir().join(format!(
+            "halfcar-master-{}-{}",
+            std::process::id(),
+            UNZIP_COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+        ));
+        unzip(fmu, &unzipped)?;
+        let text = std::fs::read_to_string(unzipped.join("modelDescription.xml"))
+            .map_err(|e| format!("{}: modelDescription.xml: {e}", fmu.display()))?;
+        let description = ModelDescription::parse(&text)?;
+        let binary = unzipped.join("binaries").join("linux64").join(format!("{}.so", description.model_identifier));
+        let path = CString::new(binary.to_string_lossy().as_bytes()).map_err(|e| e.to_string())?;
+        // SAFETY: dlopen of a file we just unpacked; RTLD_LOCAL keeps each FMU's symbols apart.
+        let library = unsafe { libc::dlopen(path.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL) };
+        if library.is_null() {
+            return Err(format!("dlopen {}: {}", binary.display(), dl_error()));
+        }
+        let symbol = |name: &str| -> Result<*mut c_void, String> {
+            let c_name = CString::new(name).map_err(|e| e.to_string())?;
+            // SAFETY: library is a live handle.
+            let pointer = unsafe { libc::dlsym(library, c_name.as_ptr()) };
+            if pointer.is_null() {
+                Err(format!("{}: no symbol {name}", binary.display()))
+            } else {
+                Ok(pointer)
+            }
+        };
+        // SAFETY: each symbol is the FMI 2.0 function of that name, with the standard's signature.
+        let functions = unsafe {
+            Functions {
+                instantiate: std::mem::transmute::<*mut c_void, InstantiateFn>(symbol("fmi2Instantiate")?),
+                free_instance: std::mem::transmute::<*mut c_void, FreeInstanceFn>(symbol("fmi2FreeInstance")?),
+                setup_experiment: std::mem::transmute::<*mut c_void, SetupExperimentFn>(symbol("fmi2SetupExperiment")?),
+                enter_initialization_mode: std::mem::transmute::<*mut c_void, ComponentFn>(symbol(
+                    "fmi2EnterInitializationMode",
+                )?),
+                exit_initialization_mode: std::mem::transmute::<*mut c_void, ComponentFn>(symbol(
+                    "fmi2ExitInitializationMode",
+                )?),
+                terminate: std::mem::transmute::<*mut c_void, ComponentFn>(symbol("fmi2Terminate")?),
+                get_real: std::mem::transmute::<*mut c_void, GetRealFn>(symbol("fmi2GetReal")?),
+                set_real: std::mem::transmute::<*mut c_void, SetRealFn>(symbol("fmi2SetReal")?),
+                do_step: std::mem::transmute::<*mut c_void, DoStepFn>(symbol("fmi2DoStep")?),
+            }
+        };
+        Ok(LoadedFmu { description, unzipped, library, functions })
+    }
+
+    /// A new co-simulation instance, in state Instantiated.
+    pub fn instantiate(&self, name: &str) -> Result<Slave<'_>, String> {
+        let name_c = CString::new(name).map_err(|e| e.to_string())?;
+        let guid = CString::new(self.description.guid.as_str()).map_err(|e| e.to_string())?;
+        let callbacks = Box::new(fmi2CallbackFunctions {
+            logger: Some(print_log_message()),
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: std::ptr::null_mut(),
+        });
+        // SAFETY: a valid call of fmi2Instantiate; callbacks outlive the instance (kept in Slave).
+        let component = unsafe {
+            (self.functions.instantiate)(name_c.as_ptr(), fmi2CoSimulation, guid.as_ptr(), null(), &*callbacks, 0, 0)
+        };
+        if component.is_null() {
+            return Err(format!("{}: fmi2Instantiate failed", self.description.model_identifier));
+        }
+        Ok(Slave { fmu: self, component, _callbacks: callbacks, name: name.to_string() })
+    }
+}
+
+impl Drop for LoadedFmu {
+    fn drop(&mut self) {
+        // SAFETY: every Slave borrows self, so none is alive any more.
+        unsafe { libc::dlclose(self.library) };
+        let _ = std::fs::remove_dir_all(&self.unzipped);
+    }
+}
+
+extern "C" fn log_to_stderr(_env: *mut c_void, name: fmi2String, status: fmi2Status, category: fmi2String, message: fmi2String) {
+    let text = |p: fmi2String| {
+        if p.is_null() {
+            String::new()
+        } else {
+            // SAFETY: the FMU passes NUL-terminated strings.
+            unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+        }
+    };
+    eprintln!("[{}] status {status} {}: {}", text(name), text(category), text(message));
+}
+
+/// The logger callback. The standard's type is variadic, which stable Rust cannot define; our
+/// FMUs never pass extra arguments (messages carry no format directives), so a non-variadic
+/// function is called correctly, as with every ctypes-based importer.
+fn print_log_message() -> unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...) {
+    // SAFETY: see above; identical C calling convention for the fixed arguments.
+    unsafe {
+        std::mem::transmute::<
+            extern "C" fn(*mut c_void, fmi2String, fmi2Status, fmi2String, fmi2String),
+            unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...),
+        >(log_to_stderr)
+    }
+}
+
+/// One instance of a loaded FMU.
+pub struct Slave<'a> {
+    fmu: &'a LoadedFmu,
+    component: fmi2Component,
+    _callbacks: Box<fmi2CallbackFunctions>,
+    name: String,
+}
+
+impl Slave<'_> {
+    fn check(&self, what: &str, status: fmi2Status) -> Result<(), String> {
+        if status == fmi2OK {
+            Ok(())
+        } else {
+            Err(format!("{} ({}): {what} returned status {status}", self.name, self.fmu.description.model_identifier))
+        }
+    }
+
+    pub fn description(&self) -> &ModelDescription {
+        &self.fmu.description
+    }
+
+    /// setupExperiment + set the given parameters + enter/exit initialization.
+    pub fn initialize(&mut self, start_time: f64, parameters: &[(&str, f64)]) -> Result<(), String> {
+        let f = &self.fmu.functions;
+        // SAFETY: calls on our live component.
+        unsafe {
+            self.check("fmi2SetupExperiment", (f.setup_experiment)(self.component, 0, 0.0, start_time, 0, 0.0))?;
+            for (name, value) in parameters {
+                self.set(&[self.fmu.description.reference(name)?], &[*value])?;
+            }
+            self.check("fmi2EnterInitializationMode", (f.enter_initialization_mode)(self.component))?;
+            self.check("fmi2ExitInitializationMode", (f.exit_initialization_mode)(self.component))
+        }
+    }
+
+    pub fn references(&self, names: &[&str]) -> Result<Vec<fmi2ValueReference>, String> {
+        names.iter().map(|n| self.fmu.description.reference(n)).collect()
+    }
+
+    pub fn set(&mut self, references: &[fmi2ValueReference], values: &[f64]) -> Result<(), String> {
+        let n = references.len().min(values.len());
+        // SAFETY: both arrays hold n elements.
+        let status = unsafe { (self.fmu.functions.set_real)(self.component, references.as_ptr(), n, values.as_ptr()) };
+        self.check("fmi2SetReal", status)
+    }
+
+    pub fn get(&mut self, references: &[fmi2ValueReference], values: &mut [f64]) -> Result<(), String> {
+        let n = references.len().min(values.len());
+        // SAFETY: both arrays hold n elements.
+        let status = unsafe { (self.fmu.functions.get_real)(self.component, references.as_ptr(), n, values.as_mut_ptr()) };
+        self.check("fmi2GetReal", status)
+    }
+
+    pub fn do_step(&mut self, time: f64, step: f64) -> Result<(), String> {
+        // SAFETY: a call on our live component.
+        let status = unsafe { (self.fmu.functions.do_step)(self.component, time, step, 1) };
+        self.check("fmi2DoStep", status)
+    }
+
+    pub fn terminate(&mut self) -> Result<(), String> {
+        // SAFETY: a call on our live component.
+        let status = unsafe { (self.fmu.functions.terminate)(self.component) };
+        self.check("fmi2Terminate", status)
+    }
+}
+
+impl Drop for Slave<'_> {
+    fn drop(&mut self) {
+        // SAFETY: the component is ours and freed exactly once.
+        unsafe { (self.fmu.functions.free_instance)(self.component) };
+    }
+}
