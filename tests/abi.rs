@@ -172,6 +172,9 @@ fn bad_values_are_refused_and_nothing_is_stored() {
         assert_eq!(fmu.set_real(reference, value), fmi2Error);
         assert!(fmu.last_error().contains(expected), "{}", fmu.last_error());
     }
+    let flag_reference = vr::REAR_DELAY_ENABLED as fmi2ValueReference;
+    assert_eq!(unsafe { fmi2SetBoolean(fmu.component, &flag_reference, 1, &2) }, fmi2Error);
+    assert!(fmu.last_error().contains("neither fmi2True (1) nor fmi2False (0)"));
     // All or nothing: a valid u1 together with an invalid m_b stores neither.
     let references = [vr::U1 as fmi2ValueReference, vr::M_B as fmi2ValueReference];
     let values = [500.0, -3.0];

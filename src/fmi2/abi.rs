@@ -320,7 +320,10 @@ pub unsafe extern "C" fn fmi2SetBoolean(
 ) -> fmi2Status {
     guarded(c, "fmi2SetBoolean", allowed::SET, |instance| {
         let (vrs, values) = (input(vr, nvr, "vr")?, input(value, nvr, "value")?);
-        instance.set(vrs, values.iter().map(|v| Value::Boolean(*v != fmi2False)).collect(), VarType::Boolean).map(ok)
+        if let Some(bad) = values.iter().find(|v| **v != fmi2True && **v != fmi2False) {
+            return Err(format!("{bad} is neither fmi2True (1) nor fmi2False (0)"));
+        }
+        instance.set(vrs, values.iter().map(|v| Value::Boolean(*v == fmi2True)).collect(), VarType::Boolean).map(ok)
     })
 }
 
