@@ -14,28 +14,26 @@ Simulation: continuous time, zero initial state, r = 0, road bump of eq. (1) (H 
 v = 60/3.6 m/s) under the front tyre at t0 = 3 s and under the rear tyre (b1 + b2)/v later. It is
 propagated exactly (to rounding) with the matrix exponential of the closed loop augmented with the
 cosine generators, x' = Acl x + G w, w' = S w, split at the samples and at the start and end of both
-bumps (the rear ones fall between samples) - the method of halfcar_reference.simulate_expm, generalized
-to the closed-loop order. --crosscheck also integrates every case with solve_ivp (DOP853, rtol 1e-13,
+bumps (the rear ones fall between samples): halfcar_reference.simulate_expm itself, which takes the
+system as arguments and works for any order (here A = Acl, no B, E = the road columns of Bcl).
+--crosscheck also integrates every case with halfcar_reference.simulate_ivp (DOP853, rtol 1e-13,
 atol 1e-16, restarted at the breakpoints) and prints the largest difference (about 10 s more).
 
 Run: python tests/reference/controllers/closed_loop_reference.py [--crosscheck]
 Deterministic: with the pinned numpy/scipy (tests/requirements.txt) the files come out bit-identical.
 """
 
-import math
 import os
 import sys
 
 import numpy as np
 import scipy
-import scipy.linalg
-from scipy.integrate import solve_ivp
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 sys.path.insert(0, os.path.dirname(HERE))
 import designs as dz  # noqa: E402
-from halfcar_reference import BUMP, N_SAMPLES, PARAMS, Case, json_compact, sample_times  # noqa: E402
+from halfcar_reference import BUMP, PARAMS, Case, json_compact, simulate_expm, simulate_ivp  # noqa: E402
 
 CSV_COLUMNS = ["time", "x_b", "phi", "u1", "u2", "x_f", "v_f"]
 
@@ -50,71 +48,12 @@ def bump_case():
 
 def simulate_closed_loop(Acl, Ecl, case):
     """Exact propagation of x' = Acl x + Ecl d(t) from x(0) = 0 (see the module docstring)."""
-    n = Acl.shape[0]
-    S = np.zeros((5, 5))
-    S[1, 2], S[2, 1] = -case.w0, case.w0
-    S[3, 4], S[4, 3] = -case.w0, case.w0
-    cache = {}
-
-    def propagator(h, mode):
-        key = (h, mode)
-        if key not in cache:
-            _, _, f_on, r_on = mode
-            G = np.zeros((n, 5))
-            hh = 0.5 * case.H
-            if f_on:   # d1 = H/2 (1 - cos(w0 (t - a1)))
-                G[:, 0] += Ecl[:, 0] * hh
-                G[:, 1] -= Ecl[:, 0] * hh
-            if r_on:
-                G[:, 0] += Ecl[:, 1] * hh
-                G[:, 3] -= Ecl[:, 1] * hh
-            M = np.zeros((n + 5, n + 5))
-            M[:n, :n] = Acl
-            M[:n, n:] = G
-            M[n:, n:] = S
-            P = scipy.linalg.expm(M * h)
-            cache[key] = (P[:n, :n].copy(), P[:n, n:].copy())
-        return cache[key]
-
-    ts = sample_times()
-    bps = case.breakpoints()
-    X = np.zeros((N_SAMPLES, n))
-    x = np.zeros(n)
-    for k in range(N_SAMPLES - 1):
-        ta, tb = ts[k], ts[k + 1]
-        cuts = [ta] + [p for p in bps if ta + 1e-9 < p < tb - 1e-9] + [tb]
-        for a, b in zip(cuts[:-1], cuts[1:]):
-            h = 1e-3 if (a == ta and b == tb) else (b - a)
-            Phi, Gam = propagator(h, case.mode(0.5 * (a + b)))
-            x = Phi @ x + Gam @ case.exo(a)
-        X[k + 1] = x
-    return ts, X
+    return simulate_expm(Acl, None, Ecl, case)
 
 
-def simulate_ivp(Acl, Ecl, case):
-    ts = sample_times()
-    edges = [0.0] + case.breakpoints() + [ts[-1]]
-    n = Acl.shape[0]
-    X = np.zeros((N_SAMPLES, n))
-    x = np.zeros(n)
-    for a, b in zip(edges[:-1], edges[1:]):
-        mode = case.mode(0.5 * (a + b))
-
-        def f(t, x, mode=mode):
-            d = np.zeros(2)
-            for k, (ba, _) in enumerate(case.bumps):
-                if mode[2 + k]:
-                    d[k] = 0.5 * case.H * (1.0 - math.cos(case.w0 * (t - ba)))
-            return Acl @ x + Ecl @ d
-
-        idx = np.nonzero((ts >= a - 1e-12) & (ts <= b + 1e-12))[0]
-        t_eval = [a] + [ts[k] for k in idx if a < ts[k] < b] + [b]
-        sol = solve_ivp(f, (a, b), x, method="DOP853", rtol=1e-13, atol=1e-16, t_eval=t_eval)
-        assert sol.success, sol.message
-        for k in idx:
-            X[k] = sol.y[:, int(np.argmin(np.abs(np.asarray(t_eval) - ts[k])))]
-        x = sol.y[:, -1]
-    return ts, X
+def simulate_closed_loop_ivp(Acl, Ecl, case):
+    """The --crosscheck: solve_ivp DOP853, rtol 1e-13, atol 1e-16, restarted at the breakpoints."""
+    return simulate_ivp(Acl, None, Ecl, case, rtol=1e-13, atol=1e-16, max_step=np.inf)
 
 
 def write_csv(path, ts, Y):
@@ -212,7 +151,7 @@ def main(argv):
             res["bump_summary"] = summ
             msg = f"  {ctrl.name}: order {ctrl.order}, {res['stability']}; wrote {fname}"
             if crosscheck:
-                _, Xi = simulate_ivp(Acl, Bcl[:, :2], case)
+                _, Xi = simulate_closed_loop_ivp(Acl, Bcl[:, :2], case)
                 Yi = Xi @ Ccl.T
                 scale = np.max(np.abs(Yall), axis=0)
                 # signals that are rounding noise (the state feedback's x_b, phi, their rates: peaks

@@ -199,6 +199,26 @@ def _normal_form(plant):
     return Nm, np.linalg.inv(S)
 
 
+def _inverse_pi_filters(plant, p, ki, nc):
+    """The part both realizations of G^-1 F (k_i/s) share: the first six of nc controller states,
+    [q (2), vf (2), vf' (2)], with q' = k_i e, vf = F q (vf'' = p^2 q - p^2 vf - 2 p vf').
+    Returns M^-1 = (CAB)^-1, Ac and Bc (nc x nc, nc x 2) with those rows filled (the rest zero, for
+    the caller) and Vdd (2 x nc), vf'' as a row block over xc."""
+    Minv = np.linalg.inv(plant.CAB)
+    I2 = np.eye(2)
+    Q, VF, VD = slice(0, 2), slice(2, 4), slice(4, 6)
+    Ac = np.zeros((nc, nc))
+    Bc = np.zeros((nc, 2))
+    Bc[Q] = ki * I2
+    Ac[VF, VD] = I2
+    Vdd = np.zeros((2, nc))
+    Vdd[:, Q] = p * p * I2
+    Vdd[:, VF] = -p * p * I2
+    Vdd[:, VD] = -2.0 * p * I2
+    Ac[VD] = Vdd
+    return Minv, Ac, Bc, Vdd
+
+
 def inverse_pi_minimal(plant, p=INV_P, ki=INV_KI):
     """Minimal (10-state) realization of K(s) = G(s)^-1 F(s) (k_i/s) I, F = p^2/(s+p)^2.
 
@@ -208,20 +228,9 @@ def inverse_pi_minimal(plant, p=INV_P, ki=INV_KI):
     plant copy, so G K = diag(k_i p^2 / (s (s + p)^2))."""
     A = plant.A
     Nm, T = _normal_form(plant)
-    Minv = np.linalg.inv(plant.CAB)
-    I2 = np.eye(2)
     nc = 10
-    Q, VF, VD, ETA = slice(0, 2), slice(2, 4), slice(4, 6), slice(6, 10)
-    Ac = np.zeros((nc, nc))
-    Bc = np.zeros((nc, 2))
-    Bc[Q] = ki * I2
-    Ac[VF, VD] = I2
-    # vf'' as a row block over xc
-    Vdd = np.zeros((2, nc))
-    Vdd[:, Q] = p * p * I2
-    Vdd[:, VF] = -p * p * I2
-    Vdd[:, VD] = -2.0 * p * I2
-    Ac[VD] = Vdd
+    ETA = slice(6, 10)
+    Minv, Ac, Bc, Vdd = _inverse_pi_filters(plant, p, ki, nc)
     Z = np.zeros((8, nc))          # z = Z xc
     Z[:, 2:10] = T
     Ac[ETA] = Nm @ A @ Z
@@ -236,19 +245,9 @@ def inverse_pi_designs_md(plant, p=INV_P, ki=INV_KI):
     """The 14-state realization written in DESIGNS.md: per channel q' = k_i e and two lags
     (states q, vf, vf'), plus z' = (A - B M^-1 C A^2) z + B M^-1 vf'', u = M^-1 (vf'' - C A^2 z)."""
     A, B = plant.A, plant.B
-    Minv = np.linalg.inv(plant.CAB)
-    I2 = np.eye(2)
     nc = 14
-    Q, VF, VD, Zs = slice(0, 2), slice(2, 4), slice(4, 6), slice(6, 14)
-    Ac = np.zeros((nc, nc))
-    Bc = np.zeros((nc, 2))
-    Bc[Q] = ki * I2
-    Ac[VF, VD] = I2
-    Vdd = np.zeros((2, nc))
-    Vdd[:, Q] = p * p * I2
-    Vdd[:, VF] = -p * p * I2
-    Vdd[:, VD] = -2.0 * p * I2
-    Ac[VD] = Vdd
+    Zs = slice(6, 14)
+    Minv, Ac, Bc, Vdd = _inverse_pi_filters(plant, p, ki, nc)
     Ac[Zs, Zs] = A - B @ Minv @ plant.CA2
     Ac[Zs] += B @ Minv @ Vdd
     Cc = Minv @ Vdd
