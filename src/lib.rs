@@ -12,6 +12,7 @@
 //! One shared library serves every FMU: `fmi2Instantiate` picks the model by its GUID
 //! (`models::MODELS`). The packaged FMUs land in `fmu/<modelIdentifier>.fmu`.
 
+pub mod controllers;
 pub mod design;
 pub mod fmi2;
 pub mod halfcar;

@@ -1,5 +1,6 @@
 //! The registry of the FMUs this library serves, matched by GUID in `fmi2Instantiate`.
 
+use crate::controllers;
 use crate::generated;
 use crate::halfcar::HalfCarModel;
 use crate::model::{Model, ModelEntry};
@@ -8,4 +9,14 @@ fn new_half_car() -> Box<dyn Model> {
     Box::new(HalfCarModel::default())
 }
 
-pub static MODELS: &[ModelEntry] = &[ModelEntry { info: &generated::halfcar::INFO, create: new_half_car }];
+pub static MODELS: &[ModelEntry] = &[
+    ModelEntry { info: &generated::halfcar::INFO, create: new_half_car },
+    ModelEntry { info: &generated::centralizedpi::INFO, create: controllers::centralized_pi::new_model },
+    ModelEntry { info: &generated::decentralizedpiinverse::INFO, create: controllers::decentralized_pi_inverse::new_model },
+    ModelEntry {
+        info: &generated::decentralizedpistatefeedback::INFO,
+        create: controllers::decentralized_pi_state_feedback::new_model,
+    },
+    ModelEntry { info: &generated::decentralizedpid::INFO, create: controllers::decentralized_pid::new_model },
+    ModelEntry { info: &generated::sequentialpid::INFO, create: controllers::sequential_pid::new_model },
+];
