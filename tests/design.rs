@@ -349,3 +349,48 @@ fn sequential_printed_gains_are_unstable_under_every_pairing_and_sign_convention
     }
     eprintln!("{}", report.join("\n"));
 }
+
+/// The master loop at communication step h (zero-order hold on both sides, feedthrough at the
+/// same communication point) as a discrete-time system, its poles mapped back by ln(z)/h.
+#[test]
+fn sampled_closed_loops_stability_against_the_communication_step() {
+    use halfcar_fmu::design::analysis::sampled_poles;
+    let m = plant();
+    let t = PidTuning { z1: 1.0, z2: 5.0, n: 2000.0, w_c: 200.0 };
+    let designs: Vec<(&str, Controller)> = vec![
+        ("CentralizedPI", centralized_pi::controller(&centralized_pi::printed_gains(), &m.system)),
+        ("DecentralizedPIInverse", inverse_decoupling::design(&m.system, 1000.0, 500.0).unwrap()),
+        ("DecentralizedPIStateFeedback", state_feedback::design(&m.system, state_feedback::outer_gains(10.0)).unwrap()),
+        ("DecentralizedPID", pid::decentralized(&m.system, 1.0, 5.0, 2000.0, 200.0, 200.0).unwrap().controller),
+        ("SequentialPID", sequential::design(&m.system, t, t).unwrap().controller),
+    ];
+    let steps = [1e-5, 1e-4, 1e-3, 2e-3, 5e-3];
+    for (name, c) in &designs {
+        let slowest: Vec<C64> = steps.iter().map(|h| sampled_poles(&m.system, c, *h).unwrap()[0]).collect();
+        for (h, p) in steps.iter().zip(&slowest) {
+            eprintln!("{name} h = {h:e}: slowest {p:.6e}");
+        }
+        let re: Vec<f64> = slowest.iter().map(|p| p.re).collect();
+        match *name {
+            "CentralizedPI" => assert!(re.iter().all(|r| (r + 0.0281).abs() < 1e-4)),
+            // the axis pair stays on the axis (to 5e-6) up to 2 ms, a 5 ms step is unstable
+            "DecentralizedPIInverse" => {
+                assert!(re[..4].iter().all(|r| r.abs() < 5e-6), "{re:?}");
+                assert!(re[4] > 10.0);
+            }
+            // the sample-and-hold delay pushes the undamped wheel-hop pair into the right
+            // half-plane at every step: Re grows like 122 h (1/s)
+            "DecentralizedPIStateFeedback" => {
+                for (h, r) in steps.iter().zip(&re).take(3) {
+                    assert!(r / h > 115.0 && r / h < 125.0, "h = {h}: {r}");
+                }
+                assert!(re.iter().all(|r| *r > 0.0));
+            }
+            // the PIDs (crossover 200 rad/s, D N up to 8e8) are stable at 1 ms, unstable at 2 ms
+            _ => {
+                assert!(re[..3].iter().all(|r| *r < -0.1), "{name}: {re:?}");
+                assert!(re[3] > 100.0, "{name}: {re:?}");
+            }
+        }
+    }
+}

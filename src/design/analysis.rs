@@ -223,3 +223,42 @@ mod tests {
         }
     }
 }
+
+/// The master loop of a co-simulation at communication step h as a discrete-time system: both
+/// plant and controller hold their inputs over the step (zero-order hold), the controller's
+/// output at t_k is computed from the plant output at t_k (feedthrough included):
+/// x_(k+1) = Phi_p x_k + Gamma_p u_k, x_c,(k+1) = Phi_c x_c,k + Gamma_c z_k,
+/// u_k = C_c x_c,k + D_z z_k, z_k = M x_k (references zero). Returns its transition matrix.
+pub fn sampled_closed_loop(plant: &StateSpace, controller: &Controller, h: f64) -> Result<DMatrix<f64>, String> {
+    use crate::lti::exosystem_transition;
+    let n = plant.states();
+    let nu = plant.b.ncols();
+    let k = &controller.system;
+    let nc = k.states();
+    let nz = controller.measured();
+    let m = &controller.measurement;
+    let tp = exosystem_transition(&plant.a, &plant.b, &DMatrix::zeros(nu, nu), h);
+    let (phi_p, gamma_p) = (tp.columns(0, n).into_owned(), tp.columns(n, nu).into_owned());
+    let bz = k.b.columns(0, nz).into_owned();
+    let dz = k.d.columns(0, nz).into_owned();
+    let tc = exosystem_transition(&k.a, &bz, &DMatrix::zeros(nz, nz), h);
+    let (phi_c, gamma_c) = (tc.columns(0, nc).into_owned(), tc.columns(nc, nz).into_owned());
+    let mut t = DMatrix::zeros(n + nc, n + nc);
+    t.view_mut((0, 0), (n, n)).copy_from(&(&phi_p + &gamma_p * &dz * m));
+    t.view_mut((0, n), (n, nc)).copy_from(&(&gamma_p * &k.c));
+    t.view_mut((n, 0), (nc, n)).copy_from(&(&gamma_c * m));
+    t.view_mut((n, n), (nc, nc)).copy_from(&phi_c);
+    if t.iter().any(|v| !v.is_finite()) {
+        return Err("the sampled closed loop is not finite".into());
+    }
+    Ok(t)
+}
+
+/// The poles of the sampled closed loop mapped back to the s-plane, ln(lambda) / h, by decreasing
+/// real part: a positive real part means the co-simulation at step h is unstable.
+pub fn sampled_poles(plant: &StateSpace, controller: &Controller, h: f64) -> Result<Vec<C64>, String> {
+    let t = sampled_closed_loop(plant, controller, h)?;
+    let mut poles: Vec<C64> = eigenvalues(&t)?.into_iter().map(|z| z.ln() / h).collect();
+    poles.sort_by(|x, y| y.re.total_cmp(&x.re).then(y.im.total_cmp(&x.im)));
+    Ok(poles)
+}
