@@ -208,22 +208,6 @@ pub fn analyze_poles(plant: &StateSpace, e: &DMatrix<f64>, controller: &Controll
     })
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn eigenvalues_of_a_companion_matrix() {
-        // (s + 1)(s^2 + 2 s + 5): roots -1, -1 +- 2j
-        let a = DMatrix::from_row_slice(3, 3, &[0.0, 1.0, 0.0, 0.0, 0.0, 1.0, -5.0, -7.0, -3.0]);
-        let p = eigenvalues(&a).unwrap();
-        let expected = [C64::new(-1.0, -2.0), C64::new(-1.0, 0.0), C64::new(-1.0, 2.0)];
-        for e in expected {
-            assert!(p.iter().any(|q| (q - e).norm() < 1e-12), "{p:?}");
-        }
-    }
-}
-
 /// The master loop of a co-simulation at communication step h as a discrete-time system: both
 /// plant and controller hold their inputs over the step (zero-order hold), the controller's
 /// output at t_k is computed from the plant output at t_k (feedthrough included):
@@ -261,4 +245,20 @@ pub fn sampled_poles(plant: &StateSpace, controller: &Controller, h: f64) -> Res
     let mut poles: Vec<C64> = eigenvalues(&t)?.into_iter().map(|z| z.ln() / h).collect();
     poles.sort_by(|x, y| y.re.total_cmp(&x.re).then(y.im.total_cmp(&x.im)));
     Ok(poles)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn eigenvalues_of_a_companion_matrix() {
+        // (s + 1)(s^2 + 2 s + 5): roots -1, -1 +- 2j
+        let a = DMatrix::from_row_slice(3, 3, &[0.0, 1.0, 0.0, 0.0, 0.0, 1.0, -5.0, -7.0, -3.0]);
+        let p = eigenvalues(&a).unwrap();
+        let expected = [C64::new(-1.0, -2.0), C64::new(-1.0, 0.0), C64::new(-1.0, 2.0)];
+        for e in expected {
+            assert!(p.iter().any(|q| (q - e).norm() < 1e-12), "{p:?}");
+        }
+    }
 }

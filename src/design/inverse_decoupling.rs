@@ -1,9 +1,9 @@
 //! Decentralized PI, method 1 (section 3.2.1; DESIGNS.md section 2): K(s) = G(s)^-1 F(s) (k_i/s) I
 //! with F(s) = p^2 / (s + p)^2 I, so that G K = diag(k_i p^2 / (s (s + p)^2)) exactly.
 //!
-//! Realization. With e integrated to q = k_i ∫e and filtered per channel to v_f (v_f'' + 2 p v_f'
-//! + p^2 v_f = p^2 q, states v_f and v_f'), the plant inverse that makes y = v_f is, with
-//! M = C A B (relative degree 2, C B = 0) and A-bar = A - B M^-1 C A^2,
+//! Realization. With e integrated to q = k_i ∫e and filtered per channel to v_f, with
+//! v_f'' + 2 p v_f' + p^2 v_f = p^2 q (states v_f and v_f'), the plant inverse that makes y = v_f
+//! is, with M = C A B (relative degree 2, C B = 0) and A-bar = A - B M^-1 C A^2,
 //!
 //! ```text
 //! x = P [v_f; v_f'] + Q eta,   eta' = N A-bar x + N B M^-1 v_f'',   u = M^-1 (v_f'' - C A^2 x)

@@ -9,7 +9,7 @@
 //! +0.0112 ± 46.72j, with this plant: they are kept, one switch away, but are not the default.
 
 use super::pid::{pid_matrix, tune, PidGains, PidTuning, TunedLoop};
-use super::transfer::{entry, margins, phase_margin_at, C64};
+use super::transfer::{entry, margins, C64};
 use super::Controller;
 use crate::lti::StateSpace;
 
@@ -78,10 +78,4 @@ pub fn printed(plant: &StateSpace) -> Result<SequentialPid, String> {
     let (loop1, loop2) = loops_for(plant, PRINTED_LOOP1, PRINTED_LOOP2);
     let controller = controller(plant, PRINTED_LOOP1, PRINTED_LOOP2)?;
     Ok(SequentialPid { loop1, loop2, controller })
-}
-
-/// Phase margin of the design loop 2 at a frequency (for reports).
-pub fn loop2_phase_margin_at(plant: &StateSpace, loop1: &PidGains, loop2: &PidGains, w: f64) -> Option<f64> {
-    let s = C64::new(0.0, w);
-    g21_closed(plant, loop1, s).map(|g| phase_margin_at(g * loop2.evaluate(s)))
 }

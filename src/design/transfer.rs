@@ -118,16 +118,9 @@ pub fn margins(l: &dyn Fn(f64) -> Option<C64>, w_lo: f64, w_hi: f64, density: us
     result
 }
 
-/// The crossover |f(j w)| = 1 of a function known to be decreasing in magnitude around it,
-/// searched on [w_lo, w_hi]: the first sign change of ln |f| on a logarithmic sweep, refined.
-pub fn first_crossover(f: &dyn Fn(f64) -> Option<C64>, w_lo: f64, w_hi: f64) -> Option<f64> {
-    let m = margins(f, w_lo, w_hi, 200);
-    m.crossover
-}
-
 /// The closed loop of a plant x' = A x + B u + E d and a controller u = K(s) [z; r], z = M x:
-/// states [x; x_c], inputs [r; d], outputs [z; u]. Fails if the algebraic loop through the
-/// plant's D (z = M x only, so none here) were singular: the plant's D is not used, z = M x.
+/// states [x; x_c], inputs [r; d], outputs [z; u]. The measurement is z = M x (the half car is
+/// strictly proper, D = 0), so there is no algebraic loop; the plant's D is not used.
 pub fn closed_loop(plant: &StateSpace, e: &DMatrix<f64>, controller: &Controller) -> Result<StateSpace, String> {
     let n = plant.states();
     let nu = plant.b.ncols();
