@@ -318,3 +318,48 @@ fn cosimulation_converges_to_the_continuous_closed_loop() {
         }
     }
 }
+
+#[test]
+fn the_design_follows_the_vehicle_parameters() {
+    // a heavier body: the FMU designs for it, the same numbers as the library on that plant
+    let mut p = HalfCarParameters::default();
+    p.m_b = 2200.0;
+    p.k_tf = 180000.0;
+    let plant = p.matrices().system;
+    let mut fmu = Fmu::new("DecentralizedPID");
+    fmu.set("m_b", Value::Real(p.m_b));
+    fmu.set("k_tf", Value::Real(p.k_tf));
+    fmu.initialize().unwrap();
+    let d = pid::decentralized(&plant, 1.0, 5.0, 2000.0, 200.0, 200.0).unwrap();
+    assert_eq!(fmu.real("P1"), d.loop1.gains.p);
+    assert_eq!(fmu.real("I2"), d.loop2.gains.i);
+    let default = pid::decentralized(&HalfCarParameters::default().matrices().system, 1.0, 5.0, 2000.0, 200.0, 200.0).unwrap();
+    assert!((fmu.real("P1") / default.loop1.gains.p - 1.0).abs() > 0.01, "the gains must change with the vehicle");
+    // the inverse design moves its axis pole with the front tyre: sqrt(k_tf / m_wf)
+    let mut inv = Fmu::new("DecentralizedPIInverse");
+    inv.set("k_tf", Value::Real(p.k_tf));
+    inv.initialize().unwrap();
+    assert!((inv.real("wheel_hop_pole_imag") - (p.k_tf / p.m_wf).sqrt()).abs() < 1e-8);
+}
+
+#[test]
+fn a_cloned_controller_continues_identically() {
+    let mut fmu = Fmu::new("SequentialPID");
+    fmu.initialize().unwrap();
+    fmu.set("x_b", Value::Real(1e-3));
+    fmu.set("phi", Value::Real(-2e-4));
+    for k in 0..10 {
+        fmu.model.do_step(k as f64 * 1e-3, 1e-3, &fmu.values).unwrap();
+    }
+    let mut copy = fmu.model.clone_box();
+    let mut restored = Fmu::new("SequentialPID");
+    restored.initialize().unwrap();
+    restored.model.set_states(fmu.model.states()).unwrap();
+    assert!(restored.model.set_states(&[0.0; 3]).is_err());
+    for k in 10..20 {
+        fmu.model.do_step(k as f64 * 1e-3, 1e-3, &fmu.values).unwrap();
+        copy.do_step(k as f64 * 1e-3, 1e-3, &fmu.values).unwrap();
+    }
+    assert_eq!(fmu.model.states(), copy.states());
+    assert!(fmu.model.states().iter().any(|x| *x != 0.0));
+}
