@@ -394,3 +394,37 @@ fn sampled_closed_loops_stability_against_the_communication_step() {
         }
     }
 }
+
+/// Every gain and phase crossover of every loop broken at a plant input, against the reference.
+#[test]
+fn input_loop_margins_match_the_reference_crossover_by_crossover() {
+    let m = plant();
+    let t = PidTuning { z1: 1.0, z2: 5.0, n: 2000.0, w_c: 200.0 };
+    let method = centralized_pi::method_gains(&m.system, 6.0, 7.0, 0.2).unwrap();
+    let designs: Vec<(&str, Controller)> = vec![
+        ("CentralizedPI", centralized_pi::controller(&centralized_pi::printed_gains(), &m.system)),
+        ("CentralizedPI_method", centralized_pi::controller(&method, &m.system)),
+        ("DecentralizedPIInverse", inverse_decoupling::design(&m.system, 1000.0, 500.0).unwrap()),
+        ("DecentralizedPIStateFeedback", state_feedback::design(&m.system, state_feedback::outer_gains(10.0)).unwrap()),
+        ("DecentralizedPID", pid::decentralized(&m.system, 1.0, 5.0, 2000.0, 200.0, 200.0).unwrap().controller),
+        ("SequentialPID", sequential::design(&m.system, t, t).unwrap().controller),
+        ("SequentialPID_printed", sequential::printed(&m.system).unwrap().controller),
+    ];
+    for (name, c) in &designs {
+        let a = analysis(c);
+        let r = design_ref(name);
+        for (input, lm) in a.input_margins.iter().enumerate() {
+            let rm = &r["input_loop_margins"][input];
+            for (ours, key) in [(&lm.margins.gain_crossovers, "gain_crossovers"), (&lm.margins.phase_crossovers, "phase_crossovers")] {
+                let theirs: Vec<(f64, f64)> = rm[key].as_array().unwrap().iter().map(|p| (num(&p[0]), num(&p[1]))).collect();
+                eprintln!("{name} u{} {key}: ours {ours:?}\n{:>w$}theirs {theirs:?}", input + 1, "", w = name.len() + 1);
+                assert_eq!(ours.len(), theirs.len(), "{name} u{} {key}", input + 1);
+                for ((w, v), (rw, rv)) in ours.iter().zip(&theirs) {
+                    assert!(close(*w, *rw, 1e-6), "{name} u{} {key}: w {w} vs {rw}", input + 1);
+                    // phase margins near 0 deg compare absolutely
+                    assert!((v - rv).abs() <= 1e-6 * rv.abs().max(1.0), "{name} u{} {key}: {v} vs {rv}", input + 1);
+                }
+            }
+        }
+    }
+}

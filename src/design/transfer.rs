@@ -36,14 +36,18 @@ pub fn entry(sys: &StateSpace, i: usize, j: usize, s: C64) -> Option<C64> {
 /// Stability margins of a SISO loop gain L(j w) (negative feedback, 1 + L = 0).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Margins {
-    /// Gain crossover |L| = 1 with the smallest phase margin (rad/s), if any in the range.
+    /// Gain crossover |L| = 1 with the smallest |phase margin| (rad/s), if any in the range.
     pub crossover: Option<f64>,
     /// Phase margin at that crossover, degrees: 180 + arg L, wrapped to (-180, 180].
     pub phase_margin_deg: Option<f64>,
-    /// Phase crossover (arg L = -180 deg) with the smallest gain margin (rad/s), if any.
+    /// Phase crossover (arg L = -180 deg) with the gain margin nearest 1 (rad/s), if any.
     pub phase_crossover: Option<f64>,
     /// Gain margin there: 1 / |L| (a factor, not dB).
     pub gain_margin: Option<f64>,
+    /// Every gain crossover found: (w, phase margin in degrees), by increasing w.
+    pub gain_crossovers: Vec<(f64, f64)>,
+    /// Every phase crossover found: (w, gain margin 1 / |L|), by increasing w.
+    pub phase_crossovers: Vec<(f64, f64)>,
 }
 
 /// Phase margin of L at a frequency, degrees, in (-180, 180].
@@ -57,63 +61,120 @@ pub fn phase_margin_at(l: C64) -> f64 {
     }
 }
 
+/// Roots of a real function of the frequency on a grid: every sign change between neighbouring
+/// grid points, and every pair of roots hidden between two grid points (a lightly damped mode can
+/// cross and re-cross within one grid interval): around each interior grid point where f has a
+/// local extremum towards zero, a golden-section search finds the extremum, and if f changes
+/// sign there both roots are bracketed. Brackets are refined by bisection in log w to 1e-12.
+fn roots(f: &dyn Fn(f64) -> Option<f64>, grid: &[f64]) -> Vec<f64> {
+    let values: Vec<Option<f64>> = grid.iter().map(|w| f(*w).filter(|v| v.is_finite())).collect();
+    let mut brackets: Vec<(f64, f64)> = Vec::new();
+    for k in 0..grid.len().saturating_sub(1) {
+        if let (Some(a), Some(b)) = (values[k], values[k + 1]) {
+            if (a > 0.0) != (b > 0.0) {
+                brackets.push((grid[k], grid[k + 1]));
+            }
+        }
+    }
+    for k in 1..grid.len().saturating_sub(1) {
+        let (Some(a), Some(m), Some(b)) = (values[k - 1], values[k], values[k + 1]) else { continue };
+        let sign = if m > 0.0 { 1.0 } else { -1.0 };
+        let same = (a > 0.0) == (m > 0.0) && (b > 0.0) == (m > 0.0);
+        if !(same && sign * m <= sign * a && sign * m <= sign * b) {
+            continue;
+        }
+        // golden-section search of the minimum of sign * f over log w in [w_(k-1), w_(k+1)]
+        let g = |x: f64| f(x.exp()).filter(|v| v.is_finite()).map(|v| sign * v).unwrap_or(f64::INFINITY);
+        let ratio = 0.5 * (5f64.sqrt() - 1.0);
+        let (mut lo, mut hi) = (grid[k - 1].ln(), grid[k + 1].ln());
+        let (mut x1, mut x2) = (hi - ratio * (hi - lo), lo + ratio * (hi - lo));
+        let (mut g1, mut g2) = (g(x1), g(x2));
+        for _ in 0..100 {
+            if g1 < 0.0 || g2 < 0.0 || hi - lo < 1e-13 {
+                break;
+            }
+            if g1 < g2 {
+                hi = x2;
+                x2 = x1;
+                g2 = g1;
+                x1 = hi - ratio * (hi - lo);
+                g1 = g(x1);
+            } else {
+                lo = x1;
+                x1 = x2;
+                g1 = g2;
+                x2 = lo + ratio * (hi - lo);
+                g2 = g(x2);
+            }
+        }
+        let turn = if g1 < g2 { x1 } else { x2 };
+        if g1.min(g2) < 0.0 {
+            brackets.push((grid[k - 1], turn.exp()));
+            brackets.push((turn.exp(), grid[k + 1]));
+        }
+    }
+    let mut result: Vec<f64> = brackets
+        .into_iter()
+        .filter_map(|(mut a, mut b)| {
+            let mut fa = f(a)?;
+            for _ in 0..200 {
+                let m = (a * b).sqrt();
+                let fm = f(m)?;
+                if (fm > 0.0) == (fa > 0.0) {
+                    a = m;
+                    fa = fm;
+                } else {
+                    b = m;
+                }
+                if b - a <= 1e-12 * b {
+                    break;
+                }
+            }
+            Some((a * b).sqrt())
+        })
+        .collect();
+    result.sort_by(f64::total_cmp);
+    result.dedup_by(|x, y| (*x - *y).abs() <= 1e-9 * y.abs());
+    result
+}
+
 /// Margins of the SISO loop gain `l(w)` from a logarithmic sweep over [w_lo, w_hi] (points per
-/// decade `density`), each crossing refined by bisection to 1e-12 relative in w.
+/// decade `density`), each crossing refined (see `roots`: crossings closer together than the grid
+/// spacing are found too).
 pub fn margins(l: &dyn Fn(f64) -> Option<C64>, w_lo: f64, w_hi: f64, density: usize) -> Margins {
     let decades = (w_hi / w_lo).log10();
     let count = ((decades * density as f64).ceil() as usize).max(2);
     let grid: Vec<f64> = (0..=count).map(|k| w_lo * 10f64.powf(decades * k as f64 / count as f64)).collect();
-    let values: Vec<Option<C64>> = grid.iter().map(|w| l(*w)).collect();
-
-    let bisect = |f: &dyn Fn(C64) -> f64, mut a: f64, mut b: f64, fa0: f64| -> f64 {
-        let mut fa = fa0;
-        for _ in 0..200 {
-            let m = (a * b).sqrt();
-            let Some(lm) = l(m) else { return m };
-            let fm = f(lm);
-            if (fm > 0.0) == (fa > 0.0) {
-                a = m;
-                fa = fm;
-            } else {
-                b = m;
-            }
-            if (b - a) <= 1e-12 * b {
-                break;
-            }
-        }
-        (a * b).sqrt()
+    let mut result = Margins {
+        crossover: None,
+        phase_margin_deg: None,
+        phase_crossover: None,
+        gain_margin: None,
+        gain_crossovers: Vec::new(),
+        phase_crossovers: Vec::new(),
     };
-
-    let mut result = Margins { crossover: None, phase_margin_deg: None, phase_crossover: None, gain_margin: None };
-    let gain = |v: C64| v.norm().ln();
-    let imag = |v: C64| v.im;
-    for k in 0..count {
-        let (Some(va), Some(vb)) = (values[k], values[k + 1]) else { continue };
-        let (wa, wb) = (grid[k], grid[k + 1]);
-        let (ga, gb) = (gain(va), gain(vb));
-        if ga.is_finite() && gb.is_finite() && (ga > 0.0) != (gb > 0.0) {
-            let w = bisect(&gain, wa, wb, ga);
-            if let Some(lw) = l(w) {
-                let pm = phase_margin_at(lw);
-                if result.phase_margin_deg.map(|p| pm.abs() < p.abs()).unwrap_or(true) {
-                    result.crossover = Some(w);
-                    result.phase_margin_deg = Some(pm);
-                }
+    for w in roots(&|w| l(w).map(|v| v.norm().ln()), &grid) {
+        if let Some(lw) = l(w) {
+            result.gain_crossovers.push((w, phase_margin_at(lw)));
+        }
+    }
+    // Phase crossovers: Im L = 0 with Re L < 0. Sign changes of Im L through L = 0 (a zero of the
+    // loop on the imaginary axis, as the front wheel's at 47.9 rad/s) are no crossovers: skipped
+    // when |L| < 1e-9.
+    for w in roots(&|w| l(w).map(|v| v.im), &grid) {
+        if let Some(lw) = l(w) {
+            if lw.re < 0.0 && lw.norm() > 1e-9 {
+                result.phase_crossovers.push((w, 1.0 / lw.norm()));
             }
         }
-        // Phase crossover: Im L changes sign with Re L < 0 (skip sign changes through |L| ~ 0).
-        if (va.im > 0.0) != (vb.im > 0.0) && va.re < 0.0 && vb.re < 0.0 {
-            let w = bisect(&imag, wa, wb, va.im);
-            if let Some(lw) = l(w) {
-                if lw.re < 0.0 && lw.norm() > 0.0 {
-                    let gm = 1.0 / lw.norm();
-                    if result.gain_margin.map(|g| (gm.ln()).abs() < g.ln().abs()).unwrap_or(true) {
-                        result.phase_crossover = Some(w);
-                        result.gain_margin = Some(gm);
-                    }
-                }
-            }
-        }
+    }
+    if let Some(&(w, pm)) = result.gain_crossovers.iter().min_by(|a, b| a.1.abs().total_cmp(&b.1.abs())) {
+        result.crossover = Some(w);
+        result.phase_margin_deg = Some(pm);
+    }
+    if let Some(&(w, gm)) = result.phase_crossovers.iter().min_by(|a, b| a.1.ln().abs().total_cmp(&b.1.ln().abs())) {
+        result.phase_crossover = Some(w);
+        result.gain_margin = Some(gm);
     }
     result
 }
