@@ -322,9 +322,7 @@ fn cosimulation_converges_to_the_continuous_closed_loop() {
 #[test]
 fn the_design_follows_the_vehicle_parameters() {
     // a heavier body: the FMU designs for it, the same numbers as the library on that plant
-    let mut p = HalfCarParameters::default();
-    p.m_b = 2200.0;
-    p.k_tf = 180000.0;
+    let p = HalfCarParameters { m_b: 2200.0, k_tf: 180000.0, ..Default::default() };
     let plant = p.matrices().system;
     let mut fmu = Fmu::new("DecentralizedPID");
     fmu.set("m_b", Value::Real(p.m_b));
