@@ -232,9 +232,11 @@ fn cosimulate(id: &str, h: f64, every: usize, t_end: f64) -> Trace {
         if k % every == 0 {
             trace.push([plant.real("x_b"), plant.real("phi"), u1, u2, plant.real("x_f")]);
         }
-        if k < steps {
-            plant.model.do_step(t, h, &plant.values).unwrap();
-            ctrl.model.do_step(t, h, &ctrl.values).unwrap();
+        // a diverging loop ends the run (the state became non-finite): the trace is short
+        if k < steps
+            && (plant.model.do_step(t, h, &plant.values).is_err() || ctrl.model.do_step(t, h, &ctrl.values).is_err())
+        {
+            break;
         }
     }
     trace
@@ -360,4 +362,52 @@ fn a_cloned_controller_continues_identically() {
     }
     assert_eq!(fmu.model.states(), copy.states());
     assert!(fmu.model.states().iter().any(|x| *x != 0.0));
+}
+
+/// The communication-step table (issue 3, section 3): per controller and step, the largest trace
+/// deviation and peak difference of x_b, phi, u1, u2 relative to the continuous reference peak
+/// (for the state-feedback loop u1, u2 only: its continuous x_b, phi are at rounding level).
+/// Slow (1e6 steps at 1e-5 s): `cargo test --release --test controllers -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn communication_step_table() {
+    let grid: [f64; 10] = [1e-5, 2e-5, 5e-5, 1e-4, 2e-4, 5e-4, 1e-3, 2e-3, 5e-3, 1e-2];
+    for id in CONTROLLERS {
+        let reference = continuous(&library_design(id), 1e-3, 10.0);
+        let signals: &[usize] = if id == "DecentralizedPIStateFeedback" { &[2, 3] } else { &[0, 1, 2, 3] };
+        let (mut within_1, mut usable) = (None, None);
+        let mut previous: Option<f64> = None;
+        for h in grid {
+            // samples every 1 ms, or every step when the step is longer (the reference subsampled)
+            let every = ((1e-3 / h).round() as usize).max(1);
+            let stride = ((h / 1e-3).round() as usize).max(1);
+            let reference: Trace = reference.iter().step_by(stride).copied().collect();
+            let ours = cosimulate(id, h, every, 10.0);
+            let finite = ours.len() == reference.len() && ours.iter().all(|r| r.iter().all(|v| v.is_finite() && v.abs() < 1e6));
+            let worst = if finite {
+                let cmp = compare(&ours, &reference);
+                signals.iter().map(|c| cmp[*c].1.max(cmp[*c].2)).fold(0.0, f64::max)
+            } else {
+                f64::INFINITY
+            };
+            eprintln!("{id} h = {h:e}: worst deviation {worst:.3e}");
+            // the largest step of the grid up to which every step is within the tolerance
+            if worst <= 0.01 && within_1 == previous {
+                within_1 = Some(h);
+            }
+            if worst <= 0.05 && usable == previous {
+                usable = Some(h);
+            }
+            previous = Some(h);
+        }
+        eprintln!("{id}: largest step within 1 percent {within_1:?}, within 5 percent {usable:?}");
+        // Measured (identical to an fmpy master with the same loop). The state-feedback loop and
+        // the PIDs need steps below 1e-5 s for 1 percent (2.3 and 3.5 percent at 1e-5 s).
+        let expected = match id {
+            "CentralizedPI" | "DecentralizedPIInverse" => (Some(1e-4), Some(5e-4)),
+            "DecentralizedPIStateFeedback" => (None, Some(2e-5)),
+            _ => (None, Some(1e-5)),
+        };
+        assert_eq!((within_1, usable), expected, "{id}");
+    }
 }
