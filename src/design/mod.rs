@@ -14,7 +14,8 @@
 //! - [`transfer`]: frequency responses, SISO margins, closed-loop interconnection.
 //! - [`centralized_pi`] (section 3.1.1), [`inverse_decoupling`] (3.2.1), [`state_feedback`]
 //!   (3.2.2), [`pid`] (3.2.3), [`sequential`] (3.3).
-//! - [`analysis`]: closed-loop poles, slowest pole, pole nearest +47.9j, margins per loop.
+//! - [`analysis`]: closed-loop poles, slowest pole, pole nearest +47.9j, margins per loop, and
+//!   the sampled-data loop of a co-simulation at step h (`sampled_poles`).
 
 pub mod analysis;
 pub mod centralized_pi;
