@@ -245,3 +245,37 @@ def assert_error(exc_info, status: int = fmi2Error) -> None:
     e = exc_info.value
     assert isinstance(e, FMICallException), f"expected an FMICallException, got {e!r}"
     assert e.status == status, f"{e.function} returned {e.status}, expected {status}"
+
+
+def assert_bad_call_refused(unzipdir, md, vr, log_categories, state, call, expected, probe):
+    """Makes `call(slave, vr)` in `state` ('instantiated', 'initializationMode', 'initialized'):
+    it must raise fmi2Error, log `expected` (lower case) with the instance name and a category of
+    the modelDescription, and leave the process able to reset, initialize and step the instance
+    (after which the output `probe` reads 0)."""
+    name = unique_name("bad")
+    s = new_slave(unzipdir, md, name=name)
+    try:
+        if state in ("initializationMode", "initialized"):
+            s.setupExperiment(startTime=0.0, stopTime=10.0)
+            s.enterInitializationMode()
+            if state == "initialized":
+                s.exitInitializationMode()
+                s.doStep(0.0, 1e-3)
+        mark = LOG.mark()
+        with pytest.raises(FMICallException) as exc:
+            call(s, vr)
+        assert_error(exc)
+        errs = [r for r in LOG.since(mark) if r.status >= fmi2Error]
+        assert errs, "no error message in the log"
+        for r in errs:
+            assert r.instance == name, f"message without the instance name: {r}"
+            assert r.category in log_categories, f"category not in modelDescription: {r}"
+        assert any(expected in r.message.lower() for r in errs), \
+            f"expected {expected!r} in {[str(r) for r in errs]}"
+        # the process lives on: the instance can be reset and used again
+        s.reset()
+        initialize(s, vr)
+        s.doStep(0.0, 1e-3)
+        assert s.getReal([vr[probe]]) == [0.0]
+    finally:
+        free(s)

@@ -22,6 +22,7 @@ from fmpy.validation import validate_fmu
 from conftest import (
     CALLBACKS,
     LOG,
+    assert_bad_call_refused,
     assert_error,
     free,
     initialize,
@@ -432,33 +433,7 @@ BAD_CALLS = [
 @pytest.mark.parametrize("state,call,expected", [c[1:] for c in BAD_CALLS],
                          ids=[c[0] for c in BAD_CALLS])
 def test_bad_call_returns_error_and_logs(unzipdir, md, vr, log_categories, state, call, expected):
-    name = unique_name("bad")
-    s = new_slave(unzipdir, md, name=name)
-    try:
-        if state in ("initializationMode", "initialized"):
-            s.setupExperiment(startTime=0.0, stopTime=10.0)
-            s.enterInitializationMode()
-            if state == "initialized":
-                s.exitInitializationMode()
-                s.doStep(0.0, 1e-3)
-        mark = LOG.mark()
-        with pytest.raises(FMICallException) as exc:
-            call(s, vr)
-        assert_error(exc)
-        errs = [r for r in LOG.since(mark) if r.status >= fmi2Error]
-        assert errs, "no error message in the log"
-        for r in errs:
-            assert r.instance == name, f"message without the instance name: {r}"
-            assert r.category in log_categories, f"category not in modelDescription: {r}"
-        assert any(expected in r.message.lower() for r in errs), \
-            f"expected {expected!r} in {[str(r) for r in errs]}"
-        # the process lives on: the instance can be reset and used again
-        s.reset()
-        initialize(s, vr)
-        s.doStep(0.0, 1e-3)
-        assert s.getReal([vr["x_b"]]) == [0.0]
-    finally:
-        free(s)
+    assert_bad_call_refused(unzipdir, md, vr, log_categories, state, call, expected, probe="x_b")
 
 
 def test_instantiate_with_wrong_guid_returns_null(unzipdir, md, log_categories):

@@ -1,0 +1,121 @@
+"""A small fmpy co-simulation master: HalfCar plus a controller FMU, connected by variable name.
+
+At each communication point t = k h:
+    plant outputs -> controller inputs (every controller input named like a plant output)
+    controller outputs (direct feedthrough) -> plant inputs (u1, u2)
+    record; then both FMUs step from t to t + h.
+The same loop as the Rust master of the main job (src/master/mod.rs).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+import fmpy
+from fmpy import read_model_description
+from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2True, fmi2ValueReference
+
+from conftest import CALLBACKS, REPO, unique_name
+
+RECORDED = ("x_b", "phi", "u1", "u2", "x_f", "v_f")
+
+
+@dataclass
+class LoadedFmu:
+    path: Path
+    unzipdir: str
+    md: object
+
+    @property
+    def vr(self) -> dict[str, int]:
+        return {v.name: v.valueReference for v in self.md.modelVariables}
+
+    def variables(self, causality: str) -> list[str]:
+        return [v.name for v in self.md.modelVariables if v.causality == causality]
+
+    def slave(self, prefix: str) -> FMU2Slave:
+        s = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipdir,
+                      modelIdentifier=self.md.coSimulation.modelIdentifier,
+                      instanceName=unique_name(prefix))
+        s.instantiate(callbacks=CALLBACKS, loggingOn=False)
+        return s
+
+
+_CACHE: dict[str, LoadedFmu] = {}
+
+
+def load(model_identifier: str) -> LoadedFmu:
+    """fmu/<Id>.fmu, unzipped once per test session."""
+    if model_identifier not in _CACHE:
+        path = REPO / "fmu" / f"{model_identifier}.fmu"
+        assert path.is_file(), f"{path} missing: run `cargo build --release` first"
+        unzipdir = fmpy.extract(str(path))
+        _CACHE[model_identifier] = LoadedFmu(path, unzipdir, read_model_description(unzipdir))
+    return _CACHE[model_identifier]
+
+
+def closed_loop(controller_id: str, h: float, t_end: float = 10.0, every: int = 1,
+                plant_params: dict | None = None, controller_params: dict | None = None):
+    """Runs the bump with HalfCar and the controller; returns (time, {name: samples}).
+
+    Samples are taken every `every` steps. A run that blows up (non-finite or > 1e6 m) stops early
+    and returns what it has, with 'diverged' = True."""
+    plant_fmu, ctrl_fmu = load("HalfCar"), load(controller_id)
+    pvr, cvr = plant_fmu.vr, ctrl_fmu.vr
+    plant, ctrl = plant_fmu.slave("plant"), ctrl_fmu.slave(controller_id)
+    try:
+        for s, vr, params in ((plant, pvr, plant_params), (ctrl, cvr, controller_params)):
+            s.setupExperiment(startTime=0.0)
+            for name, value in (params or {}).items():
+                if isinstance(value, bool):
+                    s.setBoolean([vr[name]], [value])
+                else:
+                    s.setReal([vr[name]], [float(value)])
+            s.enterInitializationMode()
+            s.exitInitializationMode()
+        plant_outputs = plant_fmu.variables("output")
+        links = [name for name in ctrl_fmu.variables("input") if name in plant_outputs]
+        forces = [name for name in ctrl_fmu.variables("output") if name in ("u1", "u2")]
+        assert forces == ["u1", "u2"], forces
+        # Raw fmi2GetReal/fmi2SetReal on preallocated ctypes arrays: the same calls FMU2Slave
+        # makes, without building new arrays at every communication point.
+        def refs(vr, names):
+            return (fmi2ValueReference * len(names))(*[vr[n] for n in names])
+
+        y_refs, c_in = refs(pvr, links), refs(cvr, links)
+        c_out, p_in = refs(cvr, forces), refs(pvr, forces)
+        rec = refs(pvr, RECORDED)
+        y = (fmi2Real * len(links))()
+        u = (fmi2Real * 2)()
+        r = (fmi2Real * len(RECORDED))()
+        pc, cc = plant.component, ctrl.component
+        n = int(round(t_end / h))
+        times, rows = [], []
+        diverged = False
+        for k in range(n + 1):
+            t = k * h
+            plant.fmi2GetReal(pc, y_refs, len(links), y)
+            ctrl.fmi2SetReal(cc, c_in, len(links), y)
+            ctrl.fmi2GetReal(cc, c_out, 2, u)
+            plant.fmi2SetReal(pc, p_in, 2, u)
+            if k % every == 0 or k == n:
+                plant.fmi2GetReal(pc, rec, len(RECORDED), r)
+                row = list(r)
+                times.append(t)
+                rows.append(row)
+                if not np.all(np.isfinite(row)) or abs(row[0]) > 1e6:
+                    diverged = True
+                    break
+            if k == n:
+                break
+            plant.fmi2DoStep(pc, t, h, fmi2True)
+            ctrl.fmi2DoStep(cc, t, h, fmi2True)
+        data = {name: np.array([r[i] for r in rows]) for i, name in enumerate(RECORDED)}
+        data["diverged"] = diverged
+        return np.array(times), data
+    finally:
+        for s in (plant, ctrl):
+            s.freeInstance()

@@ -1,0 +1,248 @@
+"""The five PI/PID controller FMUs in closed loop with HalfCar, co-simulated with fmpy, against the
+independent continuous-time references of tests/reference/controllers/ (designs.py,
+closed_loop_reference.py). The references never come from the FMUs.
+
+Two figures per controller, both in the README's table:
+- CONVERGED_STEP: a communication step at which the co-simulation reproduces the continuous
+  reference: peaks of x_b, phi, u1, u2 within 1 %, each trace within 1 % of its peak;
+- USABLE_STEP: the largest step of GRID at which the loop stays within 5 % of the reference over
+  the 10 s run; at the next larger step of GRID it does not.
+The sampling error of this master (zero-order hold on both sides, no input interpolation) is
+first order in the step, so the figures halve with the step.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from fmpy.validation import validate_fmu
+
+from conftest import REFERENCE_DIR, assert_bad_call_refused, read_reference
+from cosim import closed_loop, load
+
+CONTROLLERS = [
+    "CentralizedPI",
+    "DecentralizedPIInverse",
+    "DecentralizedPIStateFeedback",
+    "DecentralizedPID",
+    "SequentialPID",
+]
+
+GRID = [1e-5, 2e-5, 5e-5, 1e-4, 2e-4, 5e-4, 1e-3, 2e-3, 5e-3, 1e-2]
+
+CONVERGED_STEP = {
+    "CentralizedPI": 1e-4,
+    "DecentralizedPIInverse": 1e-4,
+    "DecentralizedPIStateFeedback": 2.5e-6,
+    "DecentralizedPID": 2.5e-6,
+    "SequentialPID": 2.5e-6,
+}
+
+USABLE_STEP = {
+    "CentralizedPI": 5e-4,
+    "DecentralizedPIInverse": 5e-4,
+    "DecentralizedPIStateFeedback": 2e-5,
+    "DecentralizedPID": 1e-5,
+    "SequentialPID": 1e-5,
+}
+
+SIGNALS = ("x_b", "phi", "u1", "u2")
+
+
+def compared_signals(name: str) -> tuple[str, ...]:
+    """The state-feedback law rejects the road exactly in continuous time (C A E = 0): its x_b and
+    phi reference is rounding noise (2e-16), so only u1, u2 are compared relatively; what the
+    co-simulation leaves in x_b and phi is checked in absolute terms."""
+    return ("u1", "u2") if name == "DecentralizedPIStateFeedback" else SIGNALS
+
+
+def deviations(name: str, h: float, t_end: float = 10.0) -> dict:
+    """Per signal: (max trace error / reference peak, peak / reference peak - 1), at step h."""
+    every = max(1, int(round(1e-3 / h)))
+    time, data = closed_loop(name, h, t_end=t_end, every=every)
+    ref = read_reference(f"controllers/{name}.csv")
+    keep = ref["time"] <= t_end + 1e-12
+    result = {"diverged": data["diverged"], "data": data, "time": time}
+    if data["diverged"]:
+        return result
+    for s in SIGNALS:
+        ref_t, ref_y = ref["time"][keep], ref[s][keep]
+        y = np.interp(ref_t, time, data[s])
+        peak = np.max(np.abs(ref_y))
+        result[s] = (float(np.max(np.abs(y - ref_y)) / peak), float(np.max(np.abs(y)) / peak - 1.0))
+    return result
+
+
+def within(dev: dict, tolerance: float, signals) -> bool:
+    return not dev["diverged"] and all(abs(dev[s][0]) <= tolerance and abs(dev[s][1]) <= tolerance for s in signals)
+
+
+def describe(name: str, h: float, dev: dict) -> str:
+    if dev["diverged"]:
+        return f"{name} at h = {h:g}: diverged"
+    return f"{name} at h = {h:g}: " + ", ".join(
+        f"{s} trace {dev[s][0]:.2e} peak {dev[s][1]:+.2e}" for s in compared_signals(name))
+
+
+def designs() -> dict:
+    return json.loads((REFERENCE_DIR / "controllers" / "designs.json").read_text())["designs"]
+
+
+def initialized_values(name: str, names: list[str], params: dict | None = None) -> dict:
+    """Values of `names` after initialization with `params` (Real, Integer or Boolean)."""
+    fmu = load(name)
+    md_vars = {v.name: v for v in fmu.md.modelVariables}
+    s = fmu.slave(name)
+    try:
+        s.setupExperiment(startTime=0.0)
+        for key, value in (params or {}).items():
+            if isinstance(value, bool):
+                s.setBoolean([fmu.vr[key]], [value])
+            else:
+                s.setReal([fmu.vr[key]], [float(value)])
+        s.enterInitializationMode()
+        s.exitInitializationMode()
+        out = {}
+        for n in names:
+            if md_vars[n].type == "Integer":
+                out[n] = s.getInteger([fmu.vr[n]])[0]
+            else:
+                out[n] = s.getReal([fmu.vr[n]])[0]
+        return out
+    finally:
+        s.terminate()
+        s.freeInstance()
+
+
+def close(a: float, b: float, rel: float = 1e-6) -> bool:
+    return math.isclose(a, b, rel_tol=rel, abs_tol=1e-9)
+
+
+# ------------------------------------------------------------------------------ the FMUs themselves
+
+
+@pytest.mark.parametrize("name", CONTROLLERS)
+def test_controller_fmu_validates(name):
+    assert validate_fmu(str(load(name).path)) == []
+
+
+@pytest.mark.parametrize("name", CONTROLLERS)
+def test_closed_loop_analysis_read_from_the_fmu_matches_the_python_design(name):
+    d = designs()[name]
+    got = initialized_values(name, ["controller_order", "closed_loop_slowest_pole", "wheel_hop_pole_real",
+                                    "wheel_hop_pole_imag", "wheel_hop_damping"])
+    assert got["controller_order"] == d["controller_order"]
+    assert close(got["wheel_hop_pole_imag"], d["pole_nearest_47.9j"][1])
+    assert abs(got["wheel_hop_pole_real"] - d["pole_nearest_47.9j"][0]) <= 1e-6 * abs(d["pole_nearest_47.9j"][1])
+    assert abs(got["closed_loop_slowest_pole"] - d["max_real_part"]) <= 1e-6 * max(1e-3, abs(d["max_real_part"]))
+    assert abs(got["wheel_hop_damping"] - d["damping_pole_nearest_47.9j"]) <= 1e-6 * max(1e-3, abs(d["damping_pole_nearest_47.9j"]))
+
+
+def test_centralized_pi_gains_are_the_printed_ones_and_the_method_ones():
+    names = [f"K{k}_{i}{j}" for k in "pi" for i in (1, 2) for j in (1, 2)]
+    for params, key in (({}, "CentralizedPI"), ({"use_printed_gains": False}, "CentralizedPI_method")):
+        got = initialized_values("CentralizedPI", names + ["closed_loop_slowest_pole"], params)
+        d = designs()[key]
+        for k, matrix in (("p", d["Kp"]), ("i", d["Ki"])):
+            for i in (1, 2):
+                for j in (1, 2):
+                    assert close(got[f"K{k}_{i}{j}"], matrix[i - 1][j - 1]), (key, k, i, j)
+        assert close(got["closed_loop_slowest_pole"], d["max_real_part"])
+
+
+def test_pid_gains_match_the_python_tuning():
+    for name in ("DecentralizedPID", "SequentialPID"):
+        names = [f"{g}{loop}" for g in "PIDN" for loop in (1, 2)]
+        got = initialized_values(name, names)
+        for loop, ref in enumerate(designs()[name]["loops"], start=1):
+            for g in "PIDN":
+                assert close(got[f"{g}{loop}"], ref[g]), (name, g, loop)
+
+
+def test_state_feedback_outer_gains_place_a_triple_pole():
+    d = designs()["DecentralizedPIStateFeedback"]
+    got = initialized_values("DecentralizedPIStateFeedback", ["kp", "ki", "kd"])
+    assert (got["kp"], got["ki"], got["kd"]) == pytest.approx((d["kp"], d["ki"], d["kd"]), rel=1e-12)
+
+
+def test_printed_sequential_gains_give_an_unstable_loop_one_switch_away():
+    d = designs()["SequentialPID_printed"]
+    got = initialized_values("SequentialPID", ["closed_loop_slowest_pole", "wheel_hop_pole_imag", "P1", "P2"],
+                             {"use_printed_gains": True})
+    assert got["P1"] == 64285555.48 and got["P2"] == -9145780.33
+    assert got["closed_loop_slowest_pole"] > 0.0
+    assert close(got["closed_loop_slowest_pole"], d["max_real_part"], rel=1e-5)
+    assert close(got["wheel_hop_pole_imag"], d["pole_nearest_47.9j"][1])
+
+
+def test_outputs_are_right_after_setting_inputs_before_the_step():
+    """Direct feedthrough: u = Dc e right after the inputs are set (printed Kp of eq. 8)."""
+    fmu = load("CentralizedPI")
+    s = fmu.slave("feedthrough")
+    try:
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+        s.exitInitializationMode()
+        s.setReal([fmu.vr["x_b"], fmu.vr["phi"]], [1e-3, -2e-3])
+        u1, u2 = s.getReal([fmu.vr["u1"], fmu.vr["u2"]])
+        kp = designs()["CentralizedPI"]["Kp"]
+        e = (-1e-3, 2e-3)
+        assert u1 == pytest.approx(kp[0][0] * e[0] + kp[0][1] * e[1], rel=1e-12)
+        assert u2 == pytest.approx(kp[1][0] * e[0] + kp[1][1] * e[1], rel=1e-12)
+    finally:
+        s.freeInstance()
+
+
+BAD_CALLS = [
+    ("doStep_before_initialization", "instantiated", lambda s, vr: s.doStep(0.0, 1e-3), "not allowed in state"),
+    ("getReal_unknown_value_reference", "initialized", lambda s, vr: s.getReal([9999]), "unknown value reference"),
+    ("setReal_output_u1", "initialized", lambda s, vr: s.setReal([vr["u1"]], [1.0]), "cannot set"),
+    ("setReal_input_nan", "initialized", lambda s, vr: s.setReal([vr["x_b"]], [math.nan]), "not finite"),
+    ("setReal_reference_inf", "initialized", lambda s, vr: s.setReal([vr["phi_ref"]], [math.inf]), "not finite"),
+    ("doStep_negative_step", "initialized", lambda s, vr: s.doStep(0.0, -1e-3), "step size"),
+    ("setReal_plant_mass_negative", "instantiated", lambda s, vr: s.setReal([vr["m_b"]], [-1.0]), "out of range"),
+    ("setReal_parameter_after_initialization", "initialized",
+     lambda s, vr: s.setReal([vr["k_tf"]], [1e5]), "not allowed"),
+    ("getInteger_on_real", "initialized", lambda s, vr: s.getInteger([vr["u1"]]), "not of type"),
+]
+
+
+@pytest.mark.parametrize("name", CONTROLLERS)
+@pytest.mark.parametrize("state,call,expected", [c[1:] for c in BAD_CALLS], ids=[c[0] for c in BAD_CALLS])
+def test_bad_call_to_a_controller_is_refused(name, state, call, expected):
+    fmu = load(name)
+    categories = {c.name for c in fmu.md.logCategories}
+    assert_bad_call_refused(fmu.unzipdir, fmu.md, fmu.vr, categories, state, call, expected, probe="u1")
+
+
+# ------------------------------------------------------------------------------ closed loops
+
+
+@pytest.mark.parametrize("name", CONTROLLERS)
+def test_closed_loop_converges_to_the_continuous_reference(name):
+    h = CONVERGED_STEP[name]
+    dev = deviations(name, h)
+    print(describe(name, h, dev))
+    assert within(dev, 0.01, compared_signals(name)), describe(name, h, dev)
+    if name == "DecentralizedPIStateFeedback":
+        # What sampling leaves of the road in x_b and phi (zero in continuous time).
+        residual_x_b = np.max(np.abs(dev["data"]["x_b"]))
+        residual_phi = np.max(np.abs(dev["data"]["phi"]))
+        print(f"state feedback at h = {h:g}: residual peak |x_b| = {residual_x_b:.3e} m, |phi| = {residual_phi:.3e} rad")
+        assert residual_x_b < 1e-6 and residual_phi < 1e-6
+
+
+@pytest.mark.parametrize("name", CONTROLLERS)
+def test_largest_usable_communication_step(name):
+    h = USABLE_STEP[name]
+    dev = deviations(name, h)
+    print(describe(name, h, dev))
+    assert within(dev, 0.05, compared_signals(name)), describe(name, h, dev)
+    larger = GRID[GRID.index(h) + 1]
+    dev_larger = deviations(name, larger)
+    print(describe(name, larger, dev_larger))
+    assert not within(dev_larger, 0.05, compared_signals(name)), describe(name, larger, dev_larger)
