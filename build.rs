@@ -72,6 +72,13 @@ struct VariableSource {
     /// Our own attribute: space-separated names of the inputs this output depends on directly.
     #[serde(rename = "@dependsOn", default)]
     depends_on: Option<String>,
+    /// Our own attribute: "true" on a continuous state, in the order of `Model::states()`; build.rs
+    /// adds its derivative variable `der(name)` for Model Exchange.
+    #[serde(rename = "@state", default)]
+    state: Option<String>,
+    /// Set by build.rs on a generated derivative: the name of its state.
+    #[serde(skip)]
+    derivative_of: Option<String>,
     #[serde(rename = "@description")]
     description: String,
 }
@@ -128,7 +135,7 @@ fn read_sources(dir: &Path) -> Vec<FmuSource> {
             let source: FmuSource = serde_xml_rs::from_str(&text)
                 .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             check_source(&source, path);
-            source
+            with_derivatives(source)
         })
         .collect()
 }
@@ -164,6 +171,39 @@ fn check_source(source: &FmuSource, path: &Path) {
     }
 }
 
+/// Appends the derivative variable `der(x)` of every state `x`, after all declared variables
+/// (so the declared value references never move).
+fn with_derivatives(mut source: FmuSource) -> FmuSource {
+    let derivatives: Vec<VariableSource> = source
+        .variables
+        .iter()
+        .filter(|v| is_true(&v.state))
+        .map(|v| VariableSource {
+            name: format!("der({})", v.name),
+            causality: "local".into(),
+            variability: "continuous".into(),
+            var_type: "Real".into(),
+            start: None,
+            unit: v.unit.as_ref().map(|u| match u.as_str() {
+                "m" => "m/s".to_string(),
+                "m/s" => "m/s2".to_string(),
+                "rad" => "rad/s".to_string(),
+                "rad/s" => "rad/s2".to_string(),
+                other => panic!("no derivative unit for state unit {other}"),
+            }),
+            min: None,
+            max: None,
+            positive: None,
+            depends_on: None,
+            state: None,
+            derivative_of: Some(v.name.clone()),
+            description: format!("Time derivative of {}", v.name),
+        })
+        .collect();
+    source.variables.extend(derivatives);
+    source
+}
+
 /// SI base-unit exponents (kg, m, s, rad) of every unit the FMUs use.
 fn base_unit(unit: &str) -> Option<&'static str> {
     Some(match unit {
@@ -174,6 +214,7 @@ fn base_unit(unit: &str) -> Option<&'static str> {
         "1/s" => r#"s="-1""#,
         "rad" => r#"rad="1""#,
         "rad/s" => r#"s="-1" rad="1""#,
+        "rad/s2" => r#"s="-2" rad="1""#,
         "m/s" => r#"m="1" s="-1""#,
         "m/s2" => r#"m="1" s="-2""#,
         "N" => r#"kg="1" m="1" s="-2""#,
@@ -207,6 +248,14 @@ struct ModelDescriptionXml {
 fn model_description_xml(source: &FmuSource) -> ModelDescriptionXml {
     let id = &source.model_identifier;
     let mut body = String::new();
+    // Model Exchange is offered by the FMUs that declare their continuous states.
+    if source.variables.iter().any(|v| is_true(&v.state)) {
+        writeln!(
+            body,
+            r#"  <ModelExchange modelIdentifier="{id}" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>"#
+        )
+        .unwrap();
+    }
     writeln!(
         body,
         r#"  <CoSimulation modelIdentifier="{id}" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>"#
@@ -229,6 +278,7 @@ fn model_description_xml(source: &FmuSource) -> ModelDescriptionXml {
         source.stop_time, source.step_size
     )
     .unwrap();
+    let index_of = |name: &str| source.variables.iter().position(|w| w.name == name).unwrap() + 1;
     body.push_str("  <ModelVariables>\n");
     for (index, v) in source.variables.iter().enumerate() {
         let initial = match (v.causality.as_str(), v.variability.as_str()) {
@@ -259,10 +309,12 @@ fn model_description_xml(source: &FmuSource) -> ModelDescriptionXml {
         if let Some(max) = &v.max {
             write!(attrs, r#" max="{max}""#).unwrap();
         }
+        if let Some(state) = &v.derivative_of {
+            write!(attrs, r#" derivative="{}""#, index_of(state)).unwrap();
+        }
         writeln!(body, "      <{}{attrs}/>\n    </ScalarVariable>", v.var_type).unwrap();
     }
     body.push_str("  </ModelVariables>\n  <ModelStructure>\n    <Outputs>\n");
-    let index_of = |name: &str| source.variables.iter().position(|w| w.name == name).unwrap() + 1;
     for (index, v) in source.variables.iter().enumerate() {
         if v.causality == "output" {
             let deps: Vec<String> =
@@ -270,9 +322,19 @@ fn model_description_xml(source: &FmuSource) -> ModelDescriptionXml {
             writeln!(body, r#"      <Unknown index="{}" dependencies="{}"/>"#, index + 1, deps.join(" ")).unwrap();
         }
     }
-    body.push_str("    </Outputs>\n    <InitialUnknowns>\n");
+    body.push_str("    </Outputs>\n");
+    let derivatives: Vec<usize> =
+        (0..source.variables.len()).filter(|i| source.variables[*i].derivative_of.is_some()).collect();
+    if !derivatives.is_empty() {
+        body.push_str("    <Derivatives>\n");
+        for index in &derivatives {
+            writeln!(body, r#"      <Unknown index="{}"/>"#, index + 1).unwrap();
+        }
+        body.push_str("    </Derivatives>\n");
+    }
+    body.push_str("    <InitialUnknowns>\n");
     for (index, v) in source.variables.iter().enumerate() {
-        if v.causality == "output" || v.causality == "calculatedParameter" {
+        if v.causality == "output" || v.causality == "calculatedParameter" || is_true(&v.state) || v.derivative_of.is_some() {
             writeln!(body, r#"      <Unknown index="{}"/>"#, index + 1).unwrap();
         }
     }
@@ -290,6 +352,12 @@ fn model_description_xml(source: &FmuSource) -> ModelDescriptionXml {
         "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<fmiModelDescription fmiVersion=\"2.0\" {header} guid=\"{guid}\">\n{body}</fmiModelDescription>\n"
     );
     ModelDescriptionXml { guid, text }
+}
+
+/// `der(x_f)` -> `DER_X_F`: the Rust constant of a variable's value reference.
+fn constant_name(name: &str) -> String {
+    let mapped: String = name.chars().map(|c| if c.is_ascii_alphanumeric() { c.to_ascii_uppercase() } else { '_' }).collect();
+    mapped.trim_matches('_').to_string()
 }
 
 fn rust_string(text: &str) -> String {
@@ -315,7 +383,7 @@ fn rust_table(source: &FmuSource, guid: &str) -> String {
     writeln!(out, "pub mod {module} {{\n    use crate::fmi2::variables::*;\n").unwrap();
     for (index, v) in source.variables.iter().enumerate() {
         writeln!(out, "    /// `{}`: {}", v.name, v.description.replace('\n', " ")).unwrap();
-        writeln!(out, "    pub const {}: usize = {index};", v.name.to_uppercase()).unwrap();
+        writeln!(out, "    pub const {}: usize = {index};", constant_name(&v.name)).unwrap();
     }
     writeln!(out, "\n    pub static VARIABLES: &[VariableInfo] = &[").unwrap();
     for v in &source.variables {
@@ -356,12 +424,23 @@ fn rust_table(source: &FmuSource, guid: &str) -> String {
     }
     writeln!(out, "    ];\n").unwrap();
     let categories: Vec<String> = source.log_categories.iter().map(|c| rust_string(&c.name)).collect();
+    let index_of = |name: &str| source.variables.iter().position(|w| w.name == name).unwrap();
+    let states: Vec<String> =
+        source.variables.iter().enumerate().filter(|(_, v)| is_true(&v.state)).map(|(i, _)| i.to_string()).collect();
+    let derivatives: Vec<String> = source
+        .variables
+        .iter()
+        .filter_map(|v| v.derivative_of.as_deref())
+        .map(|state| index_of(&format!("der({state})")).to_string())
+        .collect();
     writeln!(
         out,
-        "    pub static INFO: ModelInfo = ModelInfo {{ model_identifier: {}, guid: {}, variables: VARIABLES, log_categories: &[{}] }};\n}}\n",
+        "    pub static INFO: ModelInfo = ModelInfo {{ model_identifier: {}, guid: {}, variables: VARIABLES, log_categories: &[{}], states: &[{}], derivatives: &[{}] }};\n}}\n",
         rust_string(&source.model_identifier),
         rust_string(guid),
-        categories.join(", ")
+        categories.join(", "),
+        states.join(", "),
+        derivatives.join(", ")
     )
     .unwrap();
     out

@@ -58,4 +58,8 @@
   <variable name="wheel_hop_pole_real" causality="calculatedParameter" variability="fixed" type="Real" unit="1/s" description="Real part of the closed-loop pole nearest +47.9j (the front wheel on its tyre, the plant's transmission zero sqrt(k_tf/m_wf))"/>
   <variable name="wheel_hop_pole_imag" causality="calculatedParameter" variability="fixed" type="Real" unit="rad/s" description="Imaginary part of the closed-loop pole nearest +47.9j"/>
   <variable name="wheel_hop_damping" causality="calculatedParameter" variability="fixed" type="Real" unit="1" description="Damping ratio -Re/|p| of the closed-loop pole nearest +47.9j"/>
+
+  <!-- Controller states (Model Exchange): x_c of the design, in its order. -->
+  <variable name="xc_1" causality="local" variability="continuous" type="Real" state="true" description="Controller state 1 of 2 (mixed units: see the design in docs/DESIGNS.md)"/>
+  <variable name="xc_2" causality="local" variability="continuous" type="Real" state="true" description="Controller state 2 of 2 (mixed units: see the design in docs/DESIGNS.md)"/>
 </fmu>

@@ -44,14 +44,14 @@
   <variable name="road_rear" causality="input" variability="continuous" type="Real" start="0" unit="m" description="Extra road height under the rear tyre, added to the built-in bump"/>
 
   <!-- Outputs: the eight states (eq. 3 order), then derived quantities. -->
-  <variable name="x_f" causality="output" variability="continuous" type="Real" unit="m" description="Front wheel vertical displacement (state 1)"/>
-  <variable name="v_f" causality="output" variability="continuous" type="Real" unit="m/s" description="Front wheel vertical velocity (state 2)"/>
-  <variable name="x_r" causality="output" variability="continuous" type="Real" unit="m" description="Rear wheel vertical displacement (state 3)"/>
-  <variable name="v_r" causality="output" variability="continuous" type="Real" unit="m/s" description="Rear wheel vertical velocity (state 4)"/>
-  <variable name="phi" causality="output" variability="continuous" type="Real" unit="rad" description="Body pitch angle (state 5, output 2)"/>
-  <variable name="phi_dot" causality="output" variability="continuous" type="Real" unit="rad/s" description="Body pitch rate (state 6)"/>
-  <variable name="x_b" causality="output" variability="continuous" type="Real" unit="m" description="Body heave displacement at the centre of mass (state 7, output 1)"/>
-  <variable name="v_b" causality="output" variability="continuous" type="Real" unit="m/s" description="Body heave velocity (state 8)"/>
+  <variable name="x_f" causality="output" variability="continuous" type="Real" state="true" unit="m" description="Front wheel vertical displacement (state 1)"/>
+  <variable name="v_f" causality="output" variability="continuous" type="Real" state="true" unit="m/s" description="Front wheel vertical velocity (state 2)"/>
+  <variable name="x_r" causality="output" variability="continuous" type="Real" state="true" unit="m" description="Rear wheel vertical displacement (state 3)"/>
+  <variable name="v_r" causality="output" variability="continuous" type="Real" state="true" unit="m/s" description="Rear wheel vertical velocity (state 4)"/>
+  <variable name="phi" causality="output" variability="continuous" type="Real" state="true" unit="rad" description="Body pitch angle (state 5, output 2)"/>
+  <variable name="phi_dot" causality="output" variability="continuous" type="Real" state="true" unit="rad/s" description="Body pitch rate (state 6)"/>
+  <variable name="x_b" causality="output" variability="continuous" type="Real" state="true" unit="m" description="Body heave displacement at the centre of mass (state 7, output 1)"/>
+  <variable name="v_b" causality="output" variability="continuous" type="Real" state="true" unit="m/s" description="Body heave velocity (state 8)"/>
   <variable name="suspension_deflection_front" causality="output" variability="continuous" type="Real" unit="m" description="Front suspension extension x_b - b1 phi - x_f"/>
   <variable name="suspension_deflection_rear" causality="output" variability="continuous" type="Real" unit="m" description="Rear suspension extension x_b + b2 phi - x_r"/>
   <variable name="tyre_deflection_front" causality="output" variability="continuous" type="Real" unit="m" dependsOn="road_front" description="Front tyre extension x_f - road height; the tyre lifts off when it exceeds the static compression"/>

@@ -26,6 +26,13 @@ pub trait Model: Send + ModelClone {
 
     /// Advances the states from `time` to `time + step` with the inputs held constant.
     fn do_step(&mut self, time: f64, step: f64, values: &Values) -> Result<(), String>;
+
+    /// The first time after `time` at which the model's own inputs change form (a time event
+    /// for Model Exchange: the integrator must stop there).
+    fn next_time_event(&self, time: f64) -> Option<f64> {
+        let _ = time;
+        None
+    }
 }
 
 /// Cloning a boxed model (FMU state snapshots are clones of the model).

@@ -219,9 +219,15 @@ fn instantiate_refuses_a_wrong_guid_and_model_exchange() {
     let (fmu, log) = Fmu::try_new("{00000000-0000-0000-0000-000000000000}", fmi2CoSimulation);
     assert!(fmu.is_none());
     assert!(log.iter().any(|m| m.contains("GUID mismatch")), "{log:?}");
-    let (fmu, log) = Fmu::try_new(halfcar_fmu::generated::halfcar::INFO.guid, fmi2ModelExchange);
-    assert!(fmu.is_none());
-    assert!(log.iter().any(|m| m.contains("does not support Model Exchange")), "{log:?}");
+    // HalfCar declares its states and offers Model Exchange; a model that declares none refuses it.
+    let (fmu, _) = Fmu::try_new(halfcar_fmu::generated::halfcar::INFO.guid, fmi2ModelExchange);
+    assert!(fmu.is_some());
+    let stateless = halfcar_fmu::models::MODELS.iter().find(|m| m.info.states.is_empty());
+    if let Some(entry) = stateless {
+        let (fmu, log) = Fmu::try_new(entry.info.guid, fmi2ModelExchange);
+        assert!(fmu.is_none());
+        assert!(log.iter().any(|m| m.contains("does not support Model Exchange")), "{log:?}");
+    }
 }
 
 #[test]
@@ -349,4 +355,51 @@ fn debug_logging_categories_are_checked() {
     }
     let log = fmu.log.lock().unwrap();
     assert!(log.iter().any(|(s, c, m)| *s == fmi2OK && c == "logEvents" && m.contains("terminated")), "{log:?}");
+}
+
+#[test]
+fn model_exchange_follows_its_state_machine_and_checks_its_arguments() {
+    let (fmu, _) = Fmu::try_new(halfcar_fmu::generated::halfcar::INFO.guid, fmi2ModelExchange);
+    let fmu = fmu.expect("HalfCar offers Model Exchange");
+    let c = fmu.component;
+    let mut info = fmi2EventInfo::default();
+    let mut x = [0.0; 8];
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+        assert_eq!(fmi2EnterInitializationMode(c), fmi2OK);
+        assert_eq!(fmi2ExitInitializationMode(c), fmi2OK);
+        // Event mode after initialization: the first time event is the front wheel at the bump.
+        assert_eq!(fmi2NewDiscreteStates(c, &mut info), fmi2OK);
+        assert_eq!((info.nextEventTimeDefined, info.nextEventTime), (fmi2True, 3.0));
+        assert_eq!(fmi2SetContinuousStates(c, x.as_ptr(), 8), fmi2Error);
+        assert!(fmu.last_error().contains("not allowed in state EventMode"));
+        assert_eq!(fmi2DoStep(c, 0.0, 1e-3, 1), fmi2Error);
+        assert_eq!(fmi2EnterContinuousTimeMode(c), fmi2OK);
+        assert_eq!(fmi2SetContinuousStates(c, x.as_ptr(), 7), fmi2Error);
+        assert!(fmu.last_error().contains("7 continuous states given, HalfCar has 8"));
+        x[0] = f64::NAN;
+        assert_eq!(fmi2SetContinuousStates(c, x.as_ptr(), 8), fmi2Error);
+        assert!(fmu.last_error().contains("not finite"));
+        assert_eq!(fmi2SetContinuousStates(c, null(), 8), fmi2Error);
+        assert!(fmu.last_error().contains("null pointer"));
+        // dx/dt of v_b for x_b = 1 mm, the rest at rest: A(8,7) x_b = -(k_sf + k_sr)/m_b 1e-3.
+        x = [0.0; 8];
+        x[6] = 1e-3;
+        assert_eq!(fmi2SetContinuousStates(c, x.as_ptr(), 8), fmi2OK);
+        let mut dx = [0.0; 8];
+        assert_eq!(fmi2GetDerivatives(c, dx.as_mut_ptr(), 8), fmi2OK);
+        assert!((dx[7] + (28949.6 + 11115.7) / 1794.01 * 1e-3).abs() < 1e-12, "{}", dx[7]);
+        assert_eq!(dx[6], 0.0);
+        assert_eq!(fmi2GetEventIndicators(c, null_mut(), 0), fmi2OK);
+        assert_eq!(fmi2GetEventIndicators(c, dx.as_mut_ptr(), 1), fmi2Error);
+        let (mut enter, mut terminate) = (1, 1);
+        assert_eq!(fmi2CompletedIntegratorStep(c, 1, &mut enter, &mut terminate), fmi2OK);
+        assert_eq!((enter, terminate), (fmi2False, fmi2False));
+        assert_eq!(fmi2SetTime(c, f64::INFINITY), fmi2Error);
+        assert_eq!(fmi2SetTime(c, 3.01), fmi2OK);
+        assert_eq!(fmi2EnterEventMode(c), fmi2OK);
+        assert_eq!(fmi2NewDiscreteStates(c, &mut info), fmi2OK);
+        assert!((info.nextEventTime - 3.03).abs() < 1e-12);
+        assert_eq!(fmi2Terminate(c), fmi2OK);
+    }
 }

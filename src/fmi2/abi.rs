@@ -7,7 +7,7 @@
 //! importer's logger, and leaves the instance as it was.
 #![allow(non_snake_case, non_upper_case_globals, clippy::missing_safety_doc)]
 
-use super::instance::{allowed, c_str, Instance};
+use super::instance::{allowed, c_str, Instance, Kind};
 use super::types::*;
 use super::variables::{Value, VarType};
 use crate::model::ModelEntry;
@@ -160,8 +160,9 @@ pub unsafe extern "C" fn fmi2Instantiate(
                 known.join(", ")
             ));
         };
-        match fmuType {
-            fmi2CoSimulation => {}
+        let kind = match fmuType {
+            fmi2CoSimulation => Kind::CoSimulation,
+            fmi2ModelExchange if !entry.info.states.is_empty() => Kind::ModelExchange,
             fmi2ModelExchange => {
                 return fail(format!(
                     "{} does not support Model Exchange: only Co-Simulation is offered",
@@ -169,9 +170,9 @@ pub unsafe extern "C" fn fmi2Instantiate(
                 ))
             }
             other => return fail(format!("unknown fmuType {other} (0 = Model Exchange, 1 = Co-Simulation)")),
-        }
+        };
         let Ok(name) = CString::new(name) else { return std::ptr::null_mut() };
-        let instance = Instance::new(entry, name, functions, loggingOn != fmi2False);
+        let instance = Instance::new(entry, kind, name, functions, loggingOn != fmi2False);
         instance.log_debug("logEvents", &format!("instantiated {} ({})", entry.info.model_identifier, entry.info.guid));
         Box::into_raw(Box::new(instance)) as fmi2Component
     }));
@@ -549,5 +550,100 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
     guarded(c, "fmi2GetStringStatus", allowed::STATUS, |_| {
         out_ref(value, "value")?;
         Err(no_status(s, "fmi2GetStringStatus"))
+    })
+}
+
+// ---------------------------------------------------------------- Model Exchange
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
+    guarded(c, "fmi2EnterEventMode", allowed::ENTER_EVENT_MODE, |i| i.enter_event_mode().map(ok))
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2NewDiscreteStates(c: fmi2Component, fmi2eventInfo: *mut fmi2EventInfo) -> fmi2Status {
+    guarded(c, "fmi2NewDiscreteStates", allowed::NEW_DISCRETE_STATES, |instance| {
+        let info = out_ref(fmi2eventInfo, "fmi2eventInfo")?;
+        let next = instance.next_time_event();
+        *info = fmi2EventInfo {
+            nextEventTimeDefined: fmi2Boolean::from(next.is_some()),
+            nextEventTime: next.unwrap_or(0.0),
+            ..fmi2EventInfo::default()
+        };
+        Ok(fmi2OK)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
+    guarded(c, "fmi2EnterContinuousTimeMode", allowed::ENTER_CONTINUOUS_TIME_MODE, |i| {
+        i.enter_continuous_time_mode().map(ok)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+    c: fmi2Component,
+    noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
+    enterEventMode: *mut fmi2Boolean,
+    terminateSimulation: *mut fmi2Boolean,
+) -> fmi2Status {
+    let _ = noSetFMUStatePriorToCurrentPoint;
+    guarded(c, "fmi2CompletedIntegratorStep", allowed::COMPLETED_INTEGRATOR_STEP, |_| {
+        let enter = out_ref(enterEventMode, "enterEventMode")?;
+        let terminate = out_ref(terminateSimulation, "terminateSimulation")?;
+        // No state events; time events are announced by fmi2NewDiscreteStates.
+        *enter = fmi2False;
+        *terminate = fmi2False;
+        Ok(fmi2OK)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, time: fmi2Real) -> fmi2Status {
+    guarded(c, "fmi2SetTime", allowed::SET_TIME, |i| i.set_time(time).map(ok))
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetContinuousStates(c: fmi2Component, x: *const fmi2Real, nx: usize) -> fmi2Status {
+    guarded(c, "fmi2SetContinuousStates", allowed::SET_CONTINUOUS_STATES, |instance| {
+        instance.set_continuous_states(input(x, nx, "x")?).map(ok)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetDerivatives(c: fmi2Component, derivatives: *mut fmi2Real, nx: usize) -> fmi2Status {
+    guarded(c, "fmi2GetDerivatives", allowed::GET_DERIVATIVES, |instance| {
+        instance.get_derivatives(output(derivatives, nx, "derivatives")?).map(ok)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetEventIndicators(
+    c: fmi2Component,
+    eventIndicators: *mut fmi2Real,
+    ni: usize,
+) -> fmi2Status {
+    guarded(c, "fmi2GetEventIndicators", allowed::GET_DERIVATIVES, |instance| {
+        output(eventIndicators, ni, "eventIndicators")?;
+        instance.get_event_indicators(ni).map(ok)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetContinuousStates(c: fmi2Component, x: *mut fmi2Real, nx: usize) -> fmi2Status {
+    guarded(c, "fmi2GetContinuousStates", allowed::GET_CONTINUOUS_STATES, |instance| {
+        instance.get_continuous_states(output(x, nx, "x")?).map(ok)
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
+    c: fmi2Component,
+    x_nominal: *mut fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    guarded(c, "fmi2GetNominalsOfContinuousStates", allowed::GET_NOMINALS, |instance| {
+        instance.get_nominals(output(x_nominal, nx, "x_nominal")?).map(ok)
     })
 }

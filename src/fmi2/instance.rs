@@ -19,6 +19,16 @@ pub enum LifeState {
     Terminated = 32,
     Error = 64,
     Fatal = 128,
+    /// Model Exchange only.
+    EventMode = 256,
+    ContinuousTimeMode = 512,
+}
+
+/// What the importer asked fmi2Instantiate for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    CoSimulation,
+    ModelExchange,
 }
 
 impl LifeState {
@@ -32,10 +42,12 @@ impl LifeState {
             LifeState::Terminated => "Terminated",
             LifeState::Error => "Error",
             LifeState::Fatal => "Fatal",
+            LifeState::EventMode => "EventMode",
+            LifeState::ContinuousTimeMode => "ContinuousTimeMode",
         }
     }
 
-    pub fn from_code(code: u8) -> Option<LifeState> {
+    pub fn from_code(code: u32) -> Option<LifeState> {
         [
             LifeState::Instantiated,
             LifeState::InitializationMode,
@@ -44,13 +56,16 @@ impl LifeState {
             LifeState::StepCanceled,
             LifeState::Terminated,
             LifeState::Error,
+            LifeState::EventMode,
+            LifeState::ContinuousTimeMode,
         ]
         .into_iter()
-        .find(|s| *s as u8 == code)
+        .find(|s| *s as u32 == code)
     }
 }
 
-/// Masks of the states in which each group of calls is allowed (FMI 2.0 co-simulation table).
+/// Masks of the states in which each group of calls is allowed (FMI 2.0 state machines of
+/// co-simulation, section 4.2.4, and Model Exchange, section 3.2.3).
 pub mod allowed {
     use super::LifeState::*;
     const fn m(states: &[super::LifeState]) -> u32 {
@@ -62,22 +77,42 @@ pub mod allowed {
         }
         mask
     }
-    pub const SET_DEBUG_LOGGING: u32 =
-        m(&[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error]);
+    pub const SET_DEBUG_LOGGING: u32 = m(&[
+        Instantiated,
+        InitializationMode,
+        StepComplete,
+        StepFailed,
+        StepCanceled,
+        Terminated,
+        Error,
+        EventMode,
+        ContinuousTimeMode,
+    ]);
     pub const SETUP_EXPERIMENT: u32 = m(&[Instantiated]);
     pub const ENTER_INITIALIZATION: u32 = m(&[Instantiated]);
     pub const EXIT_INITIALIZATION: u32 = m(&[InitializationMode]);
-    pub const TERMINATE: u32 = m(&[StepComplete, StepFailed]);
+    pub const TERMINATE: u32 = m(&[StepComplete, StepFailed, EventMode, ContinuousTimeMode]);
     pub const RESET: u32 = SET_DEBUG_LOGGING;
-    pub const GET: u32 = m(&[InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error]);
-    pub const SET: u32 = m(&[Instantiated, InitializationMode, StepComplete]);
+    pub const GET: u32 =
+        m(&[InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error, EventMode, ContinuousTimeMode]);
+    pub const SET: u32 = m(&[Instantiated, InitializationMode, StepComplete, EventMode, ContinuousTimeMode]);
     pub const FMU_STATE: u32 = SET_DEBUG_LOGGING;
     pub const DIRECTIONAL_DERIVATIVE: u32 = GET;
-    pub const SET_INPUT_DERIVATIVES: u32 = SET;
+    pub const SET_INPUT_DERIVATIVES: u32 = m(&[Instantiated, InitializationMode, StepComplete]);
     pub const GET_OUTPUT_DERIVATIVES: u32 = m(&[StepComplete, StepFailed, StepCanceled, Terminated, Error]);
     pub const DO_STEP: u32 = m(&[StepComplete]);
     pub const CANCEL_STEP: u32 = 0;
     pub const STATUS: u32 = m(&[StepComplete, StepFailed, StepCanceled, Terminated]);
+    // Model Exchange
+    pub const ENTER_EVENT_MODE: u32 = m(&[EventMode, ContinuousTimeMode]);
+    pub const NEW_DISCRETE_STATES: u32 = m(&[EventMode]);
+    pub const ENTER_CONTINUOUS_TIME_MODE: u32 = m(&[EventMode]);
+    pub const COMPLETED_INTEGRATOR_STEP: u32 = m(&[ContinuousTimeMode]);
+    pub const SET_TIME: u32 = m(&[EventMode, ContinuousTimeMode]);
+    pub const SET_CONTINUOUS_STATES: u32 = m(&[ContinuousTimeMode]);
+    pub const GET_DERIVATIVES: u32 = m(&[InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error]);
+    pub const GET_CONTINUOUS_STATES: u32 = GET_DERIVATIVES;
+    pub const GET_NOMINALS: u32 = m(&[Instantiated, EventMode, ContinuousTimeMode, Terminated, Error]);
 }
 
 /// Marks a live instance, so that a stray pointer is refused instead of used.
@@ -114,6 +149,7 @@ impl Logger {
 
 pub struct Instance {
     magic: u64,
+    kind: Kind,
     entry: &'static ModelEntry,
     model: Box<dyn Model>,
     values: Values,
@@ -135,6 +171,7 @@ pub struct Instance {
 impl Instance {
     pub fn new(
         entry: &'static ModelEntry,
+        kind: Kind,
         instance_name: CString,
         callbacks: fmi2CallbackFunctions,
         logging_on: bool,
@@ -142,6 +179,7 @@ impl Instance {
         let categories_on = vec![logging_on; entry.info.log_categories.len()];
         Instance {
             magic: INSTANCE_MAGIC,
+            kind,
             entry,
             model: (entry.create)(),
             values: Values::new(entry.info.variables),
@@ -269,8 +307,18 @@ impl Instance {
 
     pub fn exit_initialization_mode(&mut self) -> Result<(), String> {
         self.build_model()?;
+        if self.kind == Kind::ModelExchange && self.model.states().len() != self.info().states.len() {
+            return Err(format!(
+                "the model has {} continuous states, the modelDescription declares {}",
+                self.model.states().len(),
+                self.info().states.len()
+            ));
+        }
         self.refresh_outputs();
-        self.life = LifeState::StepComplete;
+        self.life = match self.kind {
+            Kind::CoSimulation => LifeState::StepComplete,
+            Kind::ModelExchange => LifeState::EventMode,
+        };
         self.log_debug("logEvents", &format!("initialized at t = {}", self.time));
         Ok(())
     }
@@ -309,6 +357,18 @@ impl Instance {
     fn refresh_outputs(&mut self) {
         if self.outputs_dirty && self.model_ready {
             self.model.update_outputs(self.time, &mut self.values);
+            let info = self.entry.info;
+            if !info.derivatives.is_empty() {
+                let states = self.model.states().to_vec();
+                let mut rates = vec![0.0; states.len()];
+                self.model.derivatives(self.time, &states, &self.values, &mut rates);
+                for ((state_vr, derivative_vr), (x, dx)) in
+                    info.states.iter().zip(info.derivatives).zip(states.iter().zip(&rates))
+                {
+                    self.values.set_real(*state_vr, *x);
+                    self.values.set_real(*derivative_vr, *dx);
+                }
+            }
             self.outputs_dirty = false;
         }
     }
@@ -363,8 +423,11 @@ impl Instance {
         }
         let ok = match (self.life, info.causality) {
             (LifeState::Instantiated | LifeState::InitializationMode, _) => true,
-            (LifeState::StepComplete, Causality::Input) => true,
-            (LifeState::StepComplete, Causality::Parameter) => info.variability == Variability::Tunable,
+            (LifeState::StepComplete | LifeState::EventMode, Causality::Input) => true,
+            (LifeState::StepComplete | LifeState::EventMode, Causality::Parameter) => {
+                info.variability == Variability::Tunable
+            }
+            (LifeState::ContinuousTimeMode, Causality::Input) => info.variability == Variability::Continuous,
             _ => false,
         };
         if ok {
@@ -443,6 +506,77 @@ impl Instance {
         self.time = current_time + step;
         self.outputs_dirty = true;
         self.log_debug("logAll", &format!("stepped to t = {}", self.time));
+        Ok(())
+    }
+
+    // ----- Model Exchange -----
+
+    pub fn enter_event_mode(&mut self) -> Result<(), String> {
+        self.life = LifeState::EventMode;
+        Ok(())
+    }
+
+    pub fn enter_continuous_time_mode(&mut self) -> Result<(), String> {
+        self.life = LifeState::ContinuousTimeMode;
+        Ok(())
+    }
+
+    /// The next time event of the model after the current time (fmi2NewDiscreteStates).
+    pub fn next_time_event(&self) -> Option<f64> {
+        self.model.next_time_event(self.time)
+    }
+
+    pub fn set_time(&mut self, time: f64) -> Result<(), String> {
+        if !time.is_finite() {
+            return Err(format!("time {time} is not finite"));
+        }
+        self.time = time;
+        self.outputs_dirty = true;
+        Ok(())
+    }
+
+    fn check_state_count(&self, n: usize) -> Result<(), String> {
+        let expected = self.info().states.len();
+        if n != expected {
+            return Err(format!("{n} continuous states given, {} has {expected}", self.info().model_identifier));
+        }
+        Ok(())
+    }
+
+    pub fn set_continuous_states(&mut self, states: &[f64]) -> Result<(), String> {
+        self.check_state_count(states.len())?;
+        if let Some(bad) = states.iter().find(|x| !x.is_finite()) {
+            return Err(format!("continuous state {bad} is not finite"));
+        }
+        self.model.set_states(states)?;
+        self.outputs_dirty = true;
+        Ok(())
+    }
+
+    pub fn get_continuous_states(&self, out: &mut [f64]) -> Result<(), String> {
+        self.check_state_count(out.len())?;
+        out.copy_from_slice(self.model.states());
+        Ok(())
+    }
+
+    pub fn get_derivatives(&mut self, out: &mut [f64]) -> Result<(), String> {
+        self.check_state_count(out.len())?;
+        self.build_model()?;
+        let states = self.model.states().to_vec();
+        self.model.derivatives(self.time, &states, &self.values, out);
+        Ok(())
+    }
+
+    pub fn get_nominals(&self, out: &mut [f64]) -> Result<(), String> {
+        self.check_state_count(out.len())?;
+        out.iter_mut().for_each(|x| *x = 1.0);
+        Ok(())
+    }
+
+    pub fn get_event_indicators(&self, n: usize) -> Result<(), String> {
+        if n != 0 {
+            return Err(format!("{n} event indicators asked for, {} has none", self.info().model_identifier));
+        }
         Ok(())
     }
 

@@ -5,7 +5,7 @@
 //! ```text
 //! magic "HCFMI2ST" | format version u32 | GUID length u32 | GUID bytes | payload length u64 |
 //! payload | FNV-1a 64 checksum of everything before it (u64)
-//! payload = life u8 | model_ready u8 | time f64 | has_stop u8 | stop_time f64 |
+//! payload = life u32 | model_ready u8 | time f64 | has_stop u8 | stop_time f64 |
 //!           value count u32 | (tag u8, value)* | state count u32 | f64*
 //! ```
 //! All numbers little-endian. A truncated, corrupted or foreign blob is refused with the reason.
@@ -16,7 +16,7 @@ use super::variables::Values;
 use crate::model::Model;
 
 const MAGIC: &[u8; 8] = b"HCFMI2ST";
-const FORMAT_VERSION: u32 = 1;
+const FORMAT_VERSION: u32 = 2;
 
 /// What fmi2GetFMUstate captures. `model` is a clone of the live model (so a restored state
 /// continues bit for bit); a de-serialized snapshot has none and is rebuilt from its values.
@@ -36,7 +36,7 @@ fn fnv1a(bytes: &[u8]) -> u64 {
 
 pub fn serialize(info: &ModelInfo, snapshot: &Snapshot) -> Vec<u8> {
     let mut payload = Vec::new();
-    payload.push(snapshot.life as u8);
+    payload.extend((snapshot.life as u32).to_le_bytes());
     payload.push(u8::from(snapshot.model_ready));
     payload.extend(snapshot.time.to_le_bytes());
     payload.push(u8::from(snapshot.stop_time.is_some()));
@@ -147,7 +147,7 @@ pub fn deserialize(info: &ModelInfo, bytes: &[u8]) -> Result<Snapshot, String> {
         return Err(invalid("the checksum does not match (corrupted data)".into()));
     }
 
-    let life = reader.u8().map_err(invalid)?;
+    let life = reader.u32().map_err(invalid)?;
     let life = LifeState::from_code(life).ok_or_else(|| invalid(format!("unknown instance state {life}")))?;
     let model_ready = reader.u8().map_err(invalid)? != 0;
     let time = reader.f64().map_err(invalid)?;

@@ -79,6 +79,10 @@ pub struct ModelInfo {
     pub guid: &'static str,
     pub variables: &'static [VariableInfo],
     pub log_categories: &'static [&'static str],
+    /// Value references of the continuous states, in the order of `Model::states()` (Model
+    /// Exchange), and of their derivatives `der(x)`, in the same order.
+    pub states: &'static [usize],
+    pub derivatives: &'static [usize],
 }
 
 impl ModelInfo {

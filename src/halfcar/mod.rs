@@ -149,6 +149,15 @@ impl Model for HalfCarModel {
         values.set_real(vr::A_B, rate[V_B]);
     }
 
+    /// The next time a wheel gets on or off the bump (a time event for Model Exchange).
+    fn next_time_event(&self, time: f64) -> Option<f64> {
+        let bump = &self.plant.as_ref()?.bump;
+        [bump.front.start, bump.front.end(), bump.rear.start, bump.rear.end()]
+            .into_iter()
+            .filter(|t| *t > time)
+            .min_by(f64::total_cmp)
+    }
+
     /// Exact over the step: split where a wheel gets on or off the bump, and propagate each
     /// segment with the matrix exponential of the plant and its exosystem.
     fn do_step(&mut self, time: f64, step: f64, values: &Values) -> Result<(), String> {

@@ -59,7 +59,13 @@ def test_validate_fmu_reports_no_problem(fmu_path):
 def test_value_references_are_positions_in_interface_xml(md):
     src = interface_variables()
     by_name = {v.name: v for v in md.modelVariables}
-    assert [v.get("name") for v in src] == [v.name for v in md.modelVariables]
+    states = [v.get("name") for v in src if v.get("state") == "true"]
+    # the declared variables, then the derivative der(x) of every state, generated for ME
+    assert [v.get("name") for v in src] + [f"der({x})" for x in states] == [v.name for v in md.modelVariables]
+    for i, x in enumerate(states):
+        der = by_name[f"der({x})"]
+        assert der.valueReference == len(src) + i
+        assert der.derivative is by_name[x], x
     for i, el in enumerate(src):
         v = by_name[el.get("name")]
         assert v.valueReference == i, (v.name, v.valueReference, i)
@@ -449,23 +455,16 @@ def test_instantiate_with_wrong_guid_returns_null(unzipdir, md, log_categories):
     free(s, terminate=False)
 
 
-def test_instantiate_as_model_exchange_returns_null(unzipdir, md, log_categories):
+def test_instantiate_with_an_unknown_fmu_type_returns_null(unzipdir, md, log_categories):
     s = new_slave(unzipdir, md)   # only to reach the raw library through fmpy's prototypes
     try:
-        name = unique_name("me")
-        comp = s.fmi2Instantiate(name.encode(), 0, md.guid.encode(), b"file:///tmp",
-                                 byref(CALLBACKS), 0, 1)
-        assert comp is None, "fmi2Instantiate(fmi2ModelExchange) must return NULL"
+        name = unique_name("type7")
+        assert s.fmi2Instantiate(name.encode(), 7, md.guid.encode(), b"file:///tmp",
+                                 byref(CALLBACKS), 0, 1) is None
         errs = error_records(name)
-        assert any("model exchange" in r.message.lower() for r in errs), \
-            [str(r) for r in LOG.for_instance(name)]
+        assert any("unknown fmutype 7" in r.message.lower() for r in errs), [str(r) for r in LOG.for_instance(name)]
         for r in errs:
             assert r.category in log_categories, str(r)
-        # an unknown fmi2Type is refused too
-        name2 = unique_name("type7")
-        assert s.fmi2Instantiate(name2.encode(), 7, md.guid.encode(), b"file:///tmp",
-                                 byref(CALLBACKS), 0, 1) is None
-        assert error_records(name2)
         initialize(s)
         s.doStep(0.0, 1e-3)
     finally:
