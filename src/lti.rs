@@ -37,6 +37,19 @@ pub fn exosystem_transition(a: &DMatrix<f64>, g: &DMatrix<f64>, s: &DMatrix<f64>
     augmented.exp().rows(0, n).into_owned()
 }
 
+/// The exosystem of inputs held with a first-order ramp: w = [u; du/dt], dw/dt = [du/dt; 0],
+/// entering the states through `b`. With zero rates it is the zero-order hold.
+pub fn ramp_exosystem(b: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>) {
+    let (n, m) = (b.nrows(), b.ncols());
+    let mut g = DMatrix::zeros(n, 2 * m);
+    g.columns_mut(0, m).copy_from(b);
+    let mut s = DMatrix::zeros(2 * m, 2 * m);
+    for i in 0..m {
+        s[(i, m + i)] = 1.0;
+    }
+    (g, s)
+}
+
 /// Applies a transition `[Phi | Gamma]` to the state and the exosystem's initial value.
 pub fn apply_transition(transition: &DMatrix<f64>, x: &DVector<f64>, w: &DVector<f64>) -> DVector<f64> {
     let n = x.len();

@@ -27,6 +27,13 @@ pub trait Model: Send + ModelClone {
     /// Advances the states from `time` to `time + step` with the inputs held constant.
     fn do_step(&mut self, time: f64, step: f64, values: &Values) -> Result<(), String>;
 
+    /// The first time derivative of the output `vr` at `time` (fmi2GetRealOutputDerivatives),
+    /// for outputs that are not states; input derivatives are in `values.rate`.
+    fn output_derivative(&self, time: f64, values: &Values, vr: usize) -> Option<f64> {
+        let _ = (time, values, vr);
+        None
+    }
+
     /// The first time after `time` at which the model's own inputs change form (a time event
     /// for Model Exchange: the integrator must stop there).
     fn next_time_event(&self, time: f64) -> Option<f64> {

@@ -19,7 +19,7 @@ use crate::design::analysis::analyze_poles;
 use crate::design::Controller;
 use crate::fmi2::variables::{ModelInfo, Value, Values};
 use crate::halfcar::{HalfCarMatrices, HalfCarParameters};
-use crate::lti::{apply_transition, exosystem_transition, TransitionCache};
+use crate::lti::{apply_transition, exosystem_transition, ramp_exosystem, TransitionCache};
 use crate::model::Model;
 use nalgebra::{DMatrix, DVector};
 
@@ -167,19 +167,34 @@ impl Model for LtiControllerModel {
         }
     }
 
+    /// du/dt = C_c dx_c/dt + D_c dm/dt, with dm/dt the input derivatives the master gave.
+    fn output_derivative(&self, time: f64, values: &Values, vr: usize) -> Option<f64> {
+        let index = self.outputs.iter().position(|o| *o == vr)?;
+        let k = &self.ready.as_ref()?.design.controller.system;
+        let mut rates = vec![0.0; self.states.len()];
+        self.derivatives(time, &self.states, values, &mut rates);
+        let input_rates = DVector::from_iterator(self.inputs.len(), self.inputs.iter().map(|vr| values.rate(*vr)));
+        let du = &k.c * DVector::from_vec(rates) + &k.d * input_rates;
+        du.get(index).copied()
+    }
+
     fn do_step(&mut self, _time: f64, step: f64, values: &Values) -> Result<(), String> {
         let ready = self.ready.as_ref().ok_or("the controller is not designed yet")?;
         let n = self.states.len();
         if n == 0 {
             return Ok(());
         }
-        let input = self.inputs_of(values);
+        // The inputs and their rates (a first-order ramp when the master gives derivatives).
+        let exo = DVector::from_iterator(
+            2 * self.inputs.len(),
+            self.inputs.iter().map(|vr| values.real(*vr)).chain(self.inputs.iter().map(|vr| values.rate(*vr))),
+        );
         let k = &ready.design.controller.system;
-        let m = self.inputs.len();
         let transition = self.cache.get_or_compute(0, step, || {
-            exosystem_transition(&k.a, &ready.b, &DMatrix::zeros(m, m), step)
+            let (g, s) = ramp_exosystem(&ready.b);
+            exosystem_transition(&k.a, &g, &s, step)
         });
-        let x = apply_transition(transition, &DVector::from_row_slice(&self.states), &input);
+        let x = apply_transition(transition, &DVector::from_row_slice(&self.states), &exo);
         if x.iter().any(|v| !v.is_finite()) {
             return Err("the controller state became non-finite".into());
         }

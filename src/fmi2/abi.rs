@@ -448,9 +448,9 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     order: *const fmi2Integer,
     value: *const fmi2Real,
 ) -> fmi2Status {
-    let _ = (vr, nvr, order, value);
-    guarded(c, "fmi2SetRealInputDerivatives", allowed::SET_INPUT_DERIVATIVES, |_| {
-        Err("input derivatives are not supported (canInterpolateInputs=\"false\")".into())
+    guarded(c, "fmi2SetRealInputDerivatives", allowed::SET_INPUT_DERIVATIVES, |instance| {
+        let (vrs, orders, values) = (input(vr, nvr, "vr")?, input(order, nvr, "order")?, input(value, nvr, "value")?);
+        instance.set_input_derivatives(vrs, orders, values).map(ok)
     })
 }
 
@@ -462,9 +462,9 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     order: *const fmi2Integer,
     value: *mut fmi2Real,
 ) -> fmi2Status {
-    let _ = (vr, nvr, order, value);
-    guarded(c, "fmi2GetRealOutputDerivatives", allowed::GET_OUTPUT_DERIVATIVES, |_| {
-        Err("output derivatives are not provided (maxOutputDerivativeOrder=\"0\")".into())
+    guarded(c, "fmi2GetRealOutputDerivatives", allowed::GET_OUTPUT_DERIVATIVES, |instance| {
+        let (vrs, orders, out) = (input(vr, nvr, "vr")?, input(order, nvr, "order")?, output(value, nvr, "value")?);
+        instance.get_output_derivatives(vrs, orders, out).map(ok)
     })
 }
 

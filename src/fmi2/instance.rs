@@ -465,6 +465,8 @@ impl Instance {
             if info.causality == Causality::Parameter {
                 self.model_ready = false;
             }
+            // A new input value starts a new hold: its old derivative no longer applies.
+            self.values.set_rate(vr, 0.0);
             self.values.set(vr, value);
         }
         self.outputs_dirty = true;
@@ -503,9 +505,65 @@ impl Instance {
             self.life = LifeState::Error;
             return Err(format!("the step from t = {current_time} failed: {e}"));
         }
+        // Inputs with a derivative follow their ramp: at the new point they hold u + du/dt h.
+        for vr in 0..self.values.len() {
+            let rate = self.values.rate(vr);
+            if rate != 0.0 {
+                self.values.set_real(vr, self.values.real(vr) + rate * step);
+            }
+        }
         self.time = current_time + step;
         self.outputs_dirty = true;
         self.log_debug("logAll", &format!("stepped to t = {}", self.time));
+        Ok(())
+    }
+
+    // ----- input and output derivatives (co-simulation) -----
+
+    /// fmi2SetRealInputDerivatives: first-order ramps of continuous Real inputs over the coming
+    /// steps (until the input is set again).
+    pub fn set_input_derivatives(&mut self, vrs: &[fmi2ValueReference], orders: &[fmi2Integer], rates: &[f64]) -> Result<(), String> {
+        let mut checked = Vec::with_capacity(vrs.len());
+        for ((vr, order), rate) in vrs.iter().zip(orders).zip(rates) {
+            let info = self.variable(*vr, VarType::Real)?;
+            if info.causality != Causality::Input || info.variability != Variability::Continuous {
+                return Err(format!("'{}' is not a continuous Real input: it has no input derivative", info.name));
+            }
+            if *order != 1 {
+                return Err(format!("derivative order {order} of '{}': only first-order input derivatives are supported", info.name));
+            }
+            if !rate.is_finite() {
+                return Err(format!("the derivative {rate} of '{}' is not finite", info.name));
+            }
+            checked.push((*vr as usize, *rate));
+        }
+        for (vr, rate) in checked {
+            self.values.set_rate(vr, rate);
+        }
+        Ok(())
+    }
+
+    /// fmi2GetRealOutputDerivatives: first derivatives of outputs at the current point.
+    pub fn get_output_derivatives(&mut self, vrs: &[fmi2ValueReference], orders: &[fmi2Integer], out: &mut [f64]) -> Result<(), String> {
+        self.build_model()?;
+        self.refresh_outputs();
+        let info = self.entry.info;
+        for ((vr, order), slot) in vrs.iter().zip(orders).zip(out.iter_mut()) {
+            let variable = self.variable(*vr, VarType::Real)?;
+            if variable.causality != Causality::Output {
+                return Err(format!("'{}' is not an output", variable.name));
+            }
+            if *order != 1 {
+                return Err(format!("derivative order {order} of '{}': maxOutputDerivativeOrder is 1", variable.name));
+            }
+            let vr = *vr as usize;
+            // A state's derivative is known generically; other outputs ask the model.
+            let from_state = info.states.iter().position(|s| *s == vr).map(|i| self.values.real(info.derivatives[i]));
+            *slot = match from_state.or_else(|| self.model.output_derivative(self.time, &self.values, vr)) {
+                Some(value) => value,
+                None => return Err(format!("the derivative of '{}' is not available", variable.name)),
+            };
+        }
         Ok(())
     }
 
@@ -639,6 +697,7 @@ impl Instance {
         };
         let mut values = self.values.clone();
         values.replace_all(snapshot.values.slots().to_vec())?;
+        values.replace_rates(snapshot.values.rates().to_vec())?;
         self.model = model;
         self.values = values;
         self.life = snapshot.life;

@@ -6,7 +6,8 @@
 //! magic "HCFMI2ST" | format version u32 | GUID length u32 | GUID bytes | payload length u64 |
 //! payload | FNV-1a 64 checksum of everything before it (u64)
 //! payload = life u32 | model_ready u8 | time f64 | has_stop u8 | stop_time f64 |
-//!           value count u32 | (tag u8, value)* | state count u32 | f64*
+//!           value count u32 | (tag u8, value)* | input derivative per value f64* |
+//!           state count u32 | f64*
 //! ```
 //! All numbers little-endian. A truncated, corrupted or foreign blob is refused with the reason.
 
@@ -16,7 +17,7 @@ use super::variables::Values;
 use crate::model::Model;
 
 const MAGIC: &[u8; 8] = b"HCFMI2ST";
-const FORMAT_VERSION: u32 = 2;
+const FORMAT_VERSION: u32 = 3;
 
 /// What fmi2GetFMUstate captures. `model` is a clone of the live model (so a restored state
 /// continues bit for bit); a de-serialized snapshot has none and is rebuilt from its values.
@@ -62,6 +63,9 @@ pub fn serialize(info: &ModelInfo, snapshot: &Snapshot) -> Vec<u8> {
                 payload.extend(v.as_bytes());
             }
         }
+    }
+    for rate in snapshot.values.rates() {
+        payload.extend(rate.to_le_bytes());
     }
     payload.extend((snapshot.states.len() as u32).to_le_bytes());
     for x in &snapshot.states {
@@ -174,6 +178,8 @@ pub fn deserialize(info: &ModelInfo, bytes: &[u8]) -> Result<Snapshot, String> {
     }
     let mut values = Values::new(info.variables);
     values.replace_all(slots).map_err(invalid)?;
+    let rates = (0..count).map(|_| reader.f64()).collect::<Result<Vec<f64>, String>>().map_err(invalid)?;
+    values.replace_rates(rates).map_err(invalid)?;
     let state_count = reader.u32().map_err(invalid)? as usize;
     if state_count > body.len() / 8 {
         return Err(invalid(format!("{state_count} states announced in {} bytes", body.len())));

@@ -116,19 +116,21 @@ impl Value {
     }
 }
 
-/// The values of all variables of one instance, indexed by value reference.
+/// The values of all variables of one instance, indexed by value reference, and the first time
+/// derivative of each Real input over the coming step (fmi2SetRealInputDerivatives; 0 = held).
 ///
 /// The accessors never panic: the model code uses the generated constants, so a wrong type or
 /// index is a programming error that shows as NaN / false, never as a crash of the host.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Values {
     slots: Vec<Value>,
+    rates: Vec<f64>,
 }
 
 impl Values {
     /// Start values of every variable (outputs start at zero until first computed).
     pub fn new(variables: &[VariableInfo]) -> Values {
-        Values { slots: variables.iter().map(Value::initial).collect() }
+        Values { slots: variables.iter().map(Value::initial).collect(), rates: vec![0.0; variables.len()] }
     }
 
     pub fn len(&self) -> usize {
@@ -158,6 +160,30 @@ impl Values {
             }
         }
         self.slots = slots;
+        Ok(())
+    }
+
+    /// d/dt of a Real input over the coming step (0 unless the importer set a derivative).
+    pub fn rate(&self, vr: usize) -> f64 {
+        self.rates.get(vr).copied().unwrap_or(0.0)
+    }
+
+    pub fn set_rate(&mut self, vr: usize, rate: f64) {
+        if let Some(slot) = self.rates.get_mut(vr) {
+            *slot = rate;
+        }
+    }
+
+    pub fn rates(&self) -> &[f64] {
+        &self.rates
+    }
+
+    /// Replaces every rate at once (restoring an FMU state).
+    pub fn replace_rates(&mut self, rates: Vec<f64>) -> Result<(), String> {
+        if rates.len() != self.rates.len() {
+            return Err(format!("{} input derivatives given, the model has {}", rates.len(), self.rates.len()));
+        }
+        self.rates = rates;
         Ok(())
     }
 

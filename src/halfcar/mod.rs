@@ -15,9 +15,12 @@ use nalgebra::{DMatrix, DVector};
 use parameters::state;
 
 /// Exosystem of one step segment: w = [u1, u2, road_front, road_rear, 1, cos_f, sin_f, cos_r,
-/// sin_r], where (cos, sin) is the phase of each wheel's bump. It is exact over any segment in
-/// which each wheel is either on the bump or off it for the whole segment.
-const EXO: usize = 9;
+/// sin_r, du1/dt, du2/dt, droad_front/dt, droad_rear/dt], where (cos, sin) is the phase of each
+/// wheel's bump and the last four are the input ramps (zero when inputs are held). It is exact
+/// over any segment in which each wheel is either on the bump or off it for the whole segment.
+const EXO: usize = 13;
+/// Where the input rates start in w.
+const RATES: usize = 9;
 
 #[derive(Clone, Debug)]
 struct Plant {
@@ -49,6 +52,9 @@ impl Plant {
         g.column_mut(5).copy_from(&(e.column(0) * -half_front));
         g.column_mut(7).copy_from(&(e.column(1) * -half_rear));
         let mut s = DMatrix::zeros(EXO, EXO);
+        for input in 0..4 {
+            s[(input, RATES + input)] = 1.0;
+        }
         for (cos, sin, omega) in
             [(5, 6, self.bump.front.angular_frequency), (7, 8, self.bump.rear.angular_frequency)]
         {
@@ -149,6 +155,35 @@ impl Model for HalfCarModel {
         values.set_real(vr::A_B, rate[V_B]);
     }
 
+    /// First derivatives of the outputs that are not states (those come from `derivatives`).
+    fn output_derivative(&self, time: f64, values: &Values, output: usize) -> Option<f64> {
+        let plant = self.plant.as_ref()?;
+        let x = DVector::from_row_slice(&self.states);
+        let dx = Self::rate(plant, time, &x, values);
+        let (b1, b2) = (values.real(vr::B1), values.real(vr::B2));
+        let road_rate = |bump: &BumpEncounter, extra: usize| bump.slope_at(time) + values.rate(extra);
+        use state::*;
+        Some(match output {
+            vr::SUSPENSION_DEFLECTION_FRONT => dx[X_B] - b1 * dx[PHI] - dx[X_F],
+            vr::SUSPENSION_DEFLECTION_REAR => dx[X_B] + b2 * dx[PHI] - dx[X_R],
+            vr::TYRE_DEFLECTION_FRONT => dx[X_F] - road_rate(&plant.bump.front, vr::ROAD_FRONT),
+            vr::TYRE_DEFLECTION_REAR => dx[X_R] - road_rate(&plant.bump.rear, vr::ROAD_REAR),
+            vr::ROAD_HEIGHT_FRONT => road_rate(&plant.bump.front, vr::ROAD_FRONT),
+            vr::ROAD_HEIGHT_REAR => road_rate(&plant.bump.rear, vr::ROAD_REAR),
+            vr::A_B => {
+                // d(a_b)/dt = row v_b of (A dx/dt + B du/dt + E dd/dt)
+                let system = &plant.matrices.system;
+                let du = DVector::from_row_slice(&[values.rate(vr::U1), values.rate(vr::U2)]);
+                let dd = DVector::from_row_slice(&[
+                    road_rate(&plant.bump.front, vr::ROAD_FRONT),
+                    road_rate(&plant.bump.rear, vr::ROAD_REAR),
+                ]);
+                (&system.a * &dx + &system.b * du + &plant.matrices.e * dd)[V_B]
+            }
+            _ => return None,
+        })
+    }
+
     /// The next time a wheel gets on or off the bump (a time event for Model Exchange).
     fn next_time_event(&self, time: f64) -> Option<f64> {
         let bump = &self.plant.as_ref()?.bump;
@@ -173,16 +208,22 @@ impl Model for HalfCarModel {
             let (front_on, rear_on) = (plant.bump.front.is_on_bump(middle), plant.bump.rear.is_on_bump(middle));
             let (cos_f, sin_f) = plant.bump.front.phase(from);
             let (cos_r, sin_r) = plant.bump.rear.phase(from);
+            // The inputs at the segment's start, on their ramps from the communication point.
+            let at = |input: usize| values.real(input) + values.rate(input) * (from - time);
             let w = DVector::from_row_slice(&[
-                values.real(vr::U1),
-                values.real(vr::U2),
-                values.real(vr::ROAD_FRONT),
-                values.real(vr::ROAD_REAR),
+                at(vr::U1),
+                at(vr::U2),
+                at(vr::ROAD_FRONT),
+                at(vr::ROAD_REAR),
                 1.0,
                 cos_f,
                 sin_f,
                 cos_r,
                 sin_r,
+                values.rate(vr::U1),
+                values.rate(vr::U2),
+                values.rate(vr::ROAD_FRONT),
+                values.rate(vr::ROAD_REAR),
             ]);
             let kind = u64::from(front_on) | (u64::from(rear_on) << 1);
             let transition = self.cache.get_or_compute(kind, to - from, || {

@@ -34,6 +34,15 @@ impl BumpEncounter {
         }
     }
 
+    /// d/dt of the road height under the wheel at `time`.
+    pub fn slope_at(&self, time: f64) -> f64 {
+        if self.is_on_bump(time) {
+            0.5 * self.height * self.angular_frequency * (self.angular_frequency * (time - self.start)).sin()
+        } else {
+            0.0
+        }
+    }
+
     pub fn is_on_bump(&self, time: f64) -> bool {
         time >= self.start && time <= self.end()
     }
