@@ -14,10 +14,13 @@
 //! - [`transfer`]: frequency responses, SISO margins, closed-loop interconnection.
 //! - [`centralized_pi`] (section 3.1.1), [`inverse_decoupling`] (3.2.1), [`state_feedback`]
 //!   (3.2.2), [`pid`] (3.2.3), [`sequential`] (3.3).
+//! - [`hinf`] (sections 3.1.2, 3.2.4): Riccati, H-infinity norm, central controller, gamma
+//!   bisection, model reduction, the centralized and decentralized H-infinity designs.
 //! - [`analysis`]: closed-loop poles, slowest pole, pole nearest +47.9j, margins per loop.
 
 pub mod analysis;
 pub mod centralized_pi;
+pub mod hinf;
 pub mod inverse_decoupling;
 pub mod markov;
 pub mod pid;

@@ -1,0 +1,342 @@
+//! Continuous algebraic Riccati equations from their Hamiltonian, robust on badly scaled data.
+//!
+//! The H-infinity problems here mix entries from 1e-11 to 1e16 (the control weight Wu = 1e-11
+//! normalized to D12 = I scales B2 by 1e11), and the X Hamiltonian has eigenvalues 1e-3 from the
+//! imaginary axis (the plant's undamped zero at ±47.905j) next to others at 1e4. The solver:
+//!
+//! 1. symplectic diagonal balancing: H -> diag(1/t, t) H diag(t, 1/t), a state scaling x = T x~
+//!    (T = diag(t), powers of two, so exact), which keeps the Hamiltonian structure; t comes from
+//!    a Parlett-Reinsch balancing of H, t_i = sqrt(s_i / s_(n+i)).
+//! 2. the stable invariant subspace from the matrix sign function (Newton iteration with
+//!    determinant scaling), X~ from [W12; W22 + I] X~ = -[W11 + I; W21] (least squares, QR).
+//!    nalgebra has a real Schur form but no eigenvalue reordering, which an ordered-Schur solver
+//!    would need; the sign iteration needs only LU and QR.
+//! 3. Newton (Kleinman) refinement on the scaled equation, a Lyapunov solve per step.
+//! 4. a check: the residual relative to the size of its terms, and the stability of the closed
+//!    loop A - G X. A solution that does not check is an error, never returned.
+//!
+//! The equation: H = [[A, -G], [-Q, -A']] (G, Q symmetric, G may be indefinite), solution X
+//! (symmetric) of A' X + X A - X G X + Q = 0 with A - G X stable.
+
+use nalgebra::DMatrix;
+
+/// A stabilizing solution and how well it checks.
+#[derive(Clone, Debug)]
+pub struct CareSolution {
+    pub x: DMatrix<f64>,
+    /// ||A'X + XA - XGX + Q||_F / (||A'X||_F + ||XA||_F + ||XGX||_F + ||Q||_F), in the balanced
+    /// coordinates the solver works in (relative accuracy per entry, the meaningful measure here).
+    pub relative_residual: f64,
+    /// Largest real part of the eigenvalues of A - G X (negative: stabilizing).
+    pub closed_loop_abscissa: f64,
+    /// Sign iterations and Newton steps used.
+    pub sign_iterations: usize,
+    pub newton_steps: usize,
+}
+
+/// Residuals above this are refused.
+pub const RESIDUAL_TOLERANCE: f64 = 1e-9;
+
+fn fro(m: &DMatrix<f64>) -> f64 {
+    m.norm()
+}
+
+/// Parlett-Reinsch balancing scales (powers of 2) of a square matrix: D^-1 M D has rows and
+/// columns of comparable norms; returns the diagonal of D.
+pub fn balancing_scales(m: &DMatrix<f64>) -> Vec<f64> {
+    let n = m.nrows();
+    let mut m = m.clone();
+    let mut d = vec![1.0; n];
+    let radix = 2.0f64;
+    for _sweep in 0..200 {
+        let mut converged = true;
+        for i in 0..n {
+            let mut c = 0.0;
+            let mut r = 0.0;
+            for j in 0..n {
+                if j != i {
+                    c += m[(j, i)].abs();
+                    r += m[(i, j)].abs();
+                }
+            }
+            if c == 0.0 || r == 0.0 || !c.is_finite() || !r.is_finite() {
+                continue;
+            }
+            let s = c + r;
+            let mut f = 1.0;
+            let (mut cc, mut rr) = (c, r);
+            while cc < rr / radix {
+                cc *= radix;
+                rr /= radix;
+                f *= radix;
+            }
+            while cc >= rr * radix {
+                cc /= radix;
+                rr *= radix;
+                f /= radix;
+            }
+            if (cc + rr) < 0.95 * s {
+                converged = false;
+                d[i] *= f;
+                for j in 0..n {
+                    m[(i, j)] /= f;
+                }
+                for j in 0..n {
+                    m[(j, i)] *= f;
+                }
+            }
+        }
+        if converged {
+            break;
+        }
+    }
+    d
+}
+
+/// Eigenvalues of a general real matrix: Parlett-Reinsch balancing, then nalgebra's real Schur
+/// form, with the deflation tolerance relaxed from machine epsilon in steps of 4 if the QR
+/// iteration stalls (it does on the badly scaled Hamiltonians of the norm computation).
+pub fn eigenvalues(m: &DMatrix<f64>) -> Result<Vec<nalgebra::Complex<f64>>, String> {
+    let n = m.nrows();
+    if m.ncols() != n {
+        return Err("eigenvalues of a non-square matrix".into());
+    }
+    if m.iter().any(|v| !v.is_finite()) {
+        return Err("eigenvalues: the matrix has non-finite entries".into());
+    }
+    if n == 0 {
+        return Ok(Vec::new());
+    }
+    let d = balancing_scales(m);
+    let mb = DMatrix::from_fn(n, n, |i, j| m[(i, j)] * d[j] / d[i]);
+    let mut eps = f64::EPSILON;
+    for _ in 0..6 {
+        if let Some(schur) = nalgebra::Schur::try_new(mb.clone(), eps, 20_000) {
+            let mut ev: Vec<nalgebra::Complex<f64>> = schur.complex_eigenvalues().iter().copied().collect();
+            ev.sort_by(|x, y| y.re.total_cmp(&x.re).then(x.im.total_cmp(&y.im)));
+            return Ok(ev);
+        }
+        eps *= 4.0;
+    }
+    Err("eigenvalues: the Schur iteration did not converge".into())
+}
+
+/// Rounds to the nearest power of two (keeps a scaling exact).
+fn pow2(v: f64) -> f64 {
+    2f64.powi(v.log2().round() as i32)
+}
+
+/// Solves the Lyapunov equation F' X + X F = -M (F n x n, M symmetric) by the Kronecker form.
+pub fn lyapunov(f: &DMatrix<f64>, m: &DMatrix<f64>) -> Result<DMatrix<f64>, String> {
+    let n = f.nrows();
+    let nn = n * n;
+    // vec(F' X + X F) = (I kron F' + F' kron I) vec(X), column-major vec.
+    let mut k = DMatrix::zeros(nn, nn);
+    for j in 0..n {
+        for i in 0..n {
+            let row = i + j * n;
+            // (F' X)_(i,j) = sum_l F(l,i) X(l,j)
+            for l in 0..n {
+                k[(row, l + j * n)] += f[(l, i)];
+            }
+            // (X F)_(i,j) = sum_l X(i,l) F(l,j)
+            for l in 0..n {
+                k[(row, i + l * n)] += f[(l, j)];
+            }
+        }
+    }
+    let rhs = DMatrix::from_iterator(nn, 1, m.iter().map(|v| -v));
+    let sol = k.lu().solve(&rhs).ok_or("the Lyapunov equation is singular")?;
+    let x = DMatrix::from_column_slice(n, n, sol.as_slice());
+    Ok((&x + x.transpose()) * 0.5)
+}
+
+fn residual(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>, x: &DMatrix<f64>) -> (DMatrix<f64>, f64) {
+    let ax = a.transpose() * x;
+    let xa = x * a;
+    let xgx = x * g * x;
+    let r = &ax + &xa - &xgx + q;
+    let scale = fro(&ax) + fro(&xa) + fro(&xgx) + fro(q);
+    let rel = if scale > 0.0 { fro(&r) / scale } else { fro(&r) };
+    (r, rel)
+}
+
+/// The matrix sign function by the scaled Newton iteration.
+fn matrix_sign(h: &DMatrix<f64>) -> Result<(DMatrix<f64>, usize), String> {
+    let n2 = h.nrows();
+    let mut z = h.clone();
+    for iteration in 1..=100 {
+        let lu = z.clone().lu();
+        let log_det: f64 = lu.u().diagonal().iter().map(|v| v.abs().ln()).sum();
+        if !log_det.is_finite() {
+            return Err("the Hamiltonian has an eigenvalue at 0 (sign iteration singular)".into());
+        }
+        let zi = lu.try_inverse().ok_or("the sign iteration met a singular matrix")?;
+        let c = (-log_det / n2 as f64).exp();
+        let next = (&z * c + &zi / c) * 0.5;
+        let change = fro(&(&next - &z));
+        let size = fro(&next);
+        z = next;
+        if !size.is_finite() {
+            return Err("the sign iteration diverged".into());
+        }
+        if change <= 1e-13 * size {
+            return Ok((z, iteration));
+        }
+        // Once converged quadratically, one more step is enough; stop on stagnation too.
+        if iteration > 60 && change <= 1e-9 * size {
+            return Ok((z, iteration));
+        }
+    }
+    Err("the sign iteration did not converge (eigenvalues on the imaginary axis?)".into())
+}
+
+/// Solves A' X + X A - X G X + Q = 0 for the stabilizing X (see the module docs).
+pub fn care(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<CareSolution, String> {
+    let n = a.nrows();
+    if a.ncols() != n || g.shape() != (n, n) || q.shape() != (n, n) {
+        return Err("care: A, G, Q must be square of one size".into());
+    }
+    if a.iter().chain(g.iter()).chain(q.iter()).any(|v| !v.is_finite()) {
+        return Err("care: non-finite data".into());
+    }
+    if n == 0 {
+        return Ok(CareSolution {
+            x: DMatrix::zeros(0, 0),
+            relative_residual: 0.0,
+            closed_loop_abscissa: f64::NEG_INFINITY,
+            sign_iterations: 0,
+            newton_steps: 0,
+        });
+    }
+    let g = (g + g.transpose()) * 0.5;
+    let q = (q + q.transpose()) * 0.5;
+    let mut h = DMatrix::zeros(2 * n, 2 * n);
+    h.view_mut((0, 0), (n, n)).copy_from(a);
+    h.view_mut((0, n), (n, n)).copy_from(&(-&g));
+    h.view_mut((n, 0), (n, n)).copy_from(&(-&q));
+    h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
+    // 1. symplectic balancing: x = T x~, A~ = T^-1 A T, G~ = T^-1 G T^-1, Q~ = T Q T, X = T^-1 X~ T^-1.
+    let s = balancing_scales(&h);
+    let t: Vec<f64> = (0..n).map(|i| pow2((s[i] / s[n + i]).sqrt())).collect();
+    let mut ab = a.clone();
+    let mut gb = g.clone();
+    let mut qb = q.clone();
+    for i in 0..n {
+        for j in 0..n {
+            ab[(i, j)] *= t[j] / t[i];
+            gb[(i, j)] /= t[i] * t[j];
+            qb[(i, j)] *= t[i] * t[j];
+        }
+    }
+    let mut hb = DMatrix::zeros(2 * n, 2 * n);
+    hb.view_mut((0, 0), (n, n)).copy_from(&ab);
+    hb.view_mut((0, n), (n, n)).copy_from(&(-&gb));
+    hb.view_mut((n, 0), (n, n)).copy_from(&(-&qb));
+    hb.view_mut((n, n), (n, n)).copy_from(&(-ab.transpose()));
+    // 2. sign function: the stable subspace is the null space of W + I.
+    let (w, sign_iterations) = matrix_sign(&hb)?;
+    let mut lhs = DMatrix::zeros(2 * n, n);
+    lhs.view_mut((0, 0), (n, n)).copy_from(&w.view((0, n), (n, n)));
+    let mut w22 = w.view((n, n), (n, n)).into_owned();
+    for i in 0..n {
+        w22[(i, i)] += 1.0;
+    }
+    lhs.view_mut((n, 0), (n, n)).copy_from(&w22);
+    let mut rhs = DMatrix::zeros(2 * n, n);
+    let mut w11 = w.view((0, 0), (n, n)).into_owned();
+    for i in 0..n {
+        w11[(i, i)] += 1.0;
+    }
+    rhs.view_mut((0, 0), (n, n)).copy_from(&(-w11));
+    rhs.view_mut((n, 0), (n, n)).copy_from(&(-w.view((n, 0), (n, n)).into_owned()));
+    let qr = lhs.clone().qr();
+    let qtb = qr.q().transpose() * &rhs;
+    let mut xb = qr.r().solve_upper_triangular(&qtb).ok_or("care: the stable subspace is not a graph (no stabilizing solution)")?;
+    xb = (&xb + xb.transpose()) * 0.5;
+    if xb.iter().any(|v| !v.is_finite()) {
+        return Err("care: the sign-function solution is not finite".into());
+    }
+    // 3. Newton refinement.
+    let (_, mut rel) = residual(&ab, &gb, &qb, &xb);
+    let mut newton_steps = 0;
+    for _ in 0..8 {
+        if rel < 1e-14 {
+            break;
+        }
+        let f = &ab - &gb * &xb;
+        let (r, _) = residual(&ab, &gb, &qb, &xb);
+        let dx = match lyapunov(&f, &r) {
+            Ok(dx) => dx,
+            Err(_) => break,
+        };
+        let candidate = &xb + dx;
+        let (_, rel_new) = residual(&ab, &gb, &qb, &candidate);
+        if !(rel_new < rel) {
+            break;
+        }
+        xb = candidate;
+        rel = rel_new;
+        newton_steps += 1;
+    }
+    // 4. checks.
+    let abscissa = eigenvalues(&(&ab - &gb * &xb)).map_err(|e| format!("care closed loop: {e}"))?
+        .iter()
+        .map(|l| l.re)
+        .fold(f64::NEG_INFINITY, f64::max);
+    if !(rel <= RESIDUAL_TOLERANCE) {
+        return Err(format!("care: the Riccati residual {rel:.1e} (relative) does not check (limit {RESIDUAL_TOLERANCE:.0e})"));
+    }
+    if !(abscissa < 0.0) {
+        return Err(format!("care: the solution is not stabilizing (closed-loop abscissa {abscissa:.3e})"));
+    }
+    let mut x = xb;
+    for i in 0..n {
+        for j in 0..n {
+            x[(i, j)] /= t[i] * t[j];
+        }
+    }
+    Ok(CareSolution { x, relative_residual: rel, closed_loop_abscissa: abscissa, sign_iterations, newton_steps })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scalar_riccati_has_the_closed_form_root() {
+        // 2 a x - g x^2 + q = 0: x = (a + sqrt(a^2 + g q)) / g
+        let (a, g, q) = (-1.5, 2.0, 3.0);
+        let s = care(&DMatrix::from_element(1, 1, a), &DMatrix::from_element(1, 1, g), &DMatrix::from_element(1, 1, q)).unwrap();
+        let exact = (a + (a * a + g * q).sqrt()) / g;
+        assert!((s.x[(0, 0)] - exact).abs() < 1e-14 * exact.abs(), "{} vs {exact}", s.x[(0, 0)]);
+    }
+
+    #[test]
+    fn lqr_of_a_double_integrator_matches_the_known_solution() {
+        // A = [0 1; 0 0], B = [0; 1], Q = I, R = 1: X = [sqrt3 1; 1 sqrt3]
+        let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]);
+        let g = DMatrix::from_row_slice(2, 2, &[0.0, 0.0, 0.0, 1.0]);
+        let q = DMatrix::identity(2, 2);
+        let s = care(&a, &g, &q).unwrap();
+        let r3 = 3f64.sqrt();
+        let exact = DMatrix::from_row_slice(2, 2, &[r3, 1.0, 1.0, r3]);
+        assert!((&s.x - exact).amax() < 1e-13, "{}", s.x);
+        assert!(s.relative_residual < 1e-15);
+    }
+
+    #[test]
+    fn badly_scaled_riccati_checks_in_balanced_coordinates() {
+        // The same LQR with the state in units 1e6 apart: x1 in um, x2 in km/s.
+        let k = 1e6;
+        let a = DMatrix::from_row_slice(2, 2, &[0.0, k * k, 0.0, 0.0]);
+        let g = DMatrix::from_row_slice(2, 2, &[0.0, 0.0, 0.0, 1.0 / (k * k)]);
+        let q = DMatrix::from_row_slice(2, 2, &[1.0 / (k * k), 0.0, 0.0, k * k]);
+        let s = care(&a, &g, &q).unwrap();
+        let r3 = 3f64.sqrt();
+        // X = T^-T X0 T^-1 with T = diag(k, 1/k): entries sqrt3/k^2, 1, sqrt3 k^2
+        assert!((s.x[(0, 0)] - r3 / (k * k)).abs() < 1e-12 * r3 / (k * k));
+        assert!((s.x[(0, 1)] - 1.0).abs() < 1e-12);
+        assert!((s.x[(1, 1)] - r3 * k * k).abs() < 1e-12 * r3 * k * k);
+    }
+}

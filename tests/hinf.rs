@@ -1,0 +1,110 @@
+//! The H-infinity designs (DESIGNS.md sections 6, 7): the centralized one reproduces eq. (12),
+//! the decentralized one is reduced honestly, and every synthesis checks.
+
+use halfcar_fmu::design::analysis::{analyze, eigenvalues};
+use halfcar_fmu::design::hinf::algebra::transfer_function;
+use halfcar_fmu::design::hinf::norm::{grid_peak, hinf_norm};
+use halfcar_fmu::design::hinf::{centralized, decentralized, CentralizedSpec, DecentralizedSpec, Weight};
+use halfcar_fmu::design::transfer::C64;
+use halfcar_fmu::halfcar::HalfCarParameters;
+
+fn plant() -> halfcar_fmu::halfcar::HalfCarMatrices {
+    HalfCarParameters::default().matrices()
+}
+
+#[test]
+fn centralized_gamma_opt_is_the_weight_at_the_axis_zero() {
+    let m = plant();
+    let d = centralized(&m.system, CentralizedSpec::paper()).unwrap();
+    let w_zero = Weight::PRINTED_EQ10.evaluate(C64::new(0.0, (199989.0f64 / 87.145).sqrt())).norm();
+    let g = d.search.gamma_opt;
+    println!("gamma_opt = {g:.8} (|w(j 47.905)| = {w_zero:.8}), bracket lower {:.8}, {} iterations", d.search.lower, d.search.iterations);
+    assert!((g / w_zero - 1.0).abs() < 1e-4, "gamma_opt {g} vs {w_zero}");
+    assert!(d.search.gamma_opt - d.search.lower <= 1e-6 * d.search.gamma_opt);
+    println!("design gamma {:.8}: closed-loop norm {:.8}, abscissa {:.4e}, X residual {:.1e}, Y residual {:.1e}, rho {:.2e}",
+        d.design.gamma, d.design.closed_loop_norm, d.design.closed_loop_abscissa, d.design.x.relative_residual, d.design.y.relative_residual, d.design.coupling);
+    assert_eq!(d.k.states(), 14);
+    // every result checked: Riccati residuals, stability, norm <= gamma (and a grid agrees)
+    assert!(d.design.x.relative_residual < 1e-10 && d.design.y.relative_residual < 1e-10);
+    assert!(d.design.x.closed_loop_abscissa < 0.0 && d.design.y.closed_loop_abscissa < 0.0);
+    assert!(d.design.closed_loop_abscissa < 0.0);
+    assert!(d.design.closed_loop_norm <= d.design.gamma);
+    assert!(d.design.coupling < 1.0);
+}
+
+#[test]
+fn centralized_controller_reproduces_eq_12() {
+    let m = plant();
+    let d = centralized(&m.system, CentralizedSpec::paper()).unwrap();
+    // eq. (12): numerators 4.432e11 s^13 + 2.169e15 s^12, -3.935e11 - 2.168e15, 3.863e11 + 1.751e15,
+    // 4.447e11 + 2.293e15; denominator s^14 + 9959 s^13 + 4.956e07 s^12
+    let printed = [[(4.432e11, 2.169e15), (-3.935e11, -2.168e15)], [(3.863e11, 1.751e15), (4.447e11, 2.293e15)]];
+    for i in 0..2 {
+        for j in 0..2 {
+            let tf = transfer_function(&d.k, i, j).unwrap();
+            assert_eq!(tf.den.len(), 15);
+            let (n13, n12) = (tf.num[1], tf.num[2]);
+            println!("K{}{}: {:.4e} s^13 + {:.4e} s^12, den s^14 + {:.2} s^13 + {:.4e} s^12", i + 1, j + 1, n13, n12, tf.den[1], tf.den[2]);
+            assert!(tf.num[0].abs() < 1e-6 * n13.abs(), "K is strictly proper");
+            assert!((n13 / printed[i][j].0 - 1.0).abs() < 0.01, "s^13 of K{}{}: {n13:.4e}", i + 1, j + 1);
+            assert!((n12 / printed[i][j].1 - 1.0).abs() < 0.01, "s^12 of K{}{}: {n12:.4e}", i + 1, j + 1);
+            assert!((tf.den[1] / 9959.0 - 1.0).abs() < 0.01, "den s^13 {}", tf.den[1]);
+            assert!((tf.den[2] / 4.956e7 - 1.0).abs() < 0.01, "den s^12 {}", tf.den[2]);
+        }
+    }
+}
+
+#[test]
+fn centralized_closed_loop_norm_checks_against_a_frequency_grid() {
+    let m = plant();
+    let d = centralized(&m.system, CentralizedSpec::paper()).unwrap();
+    let a = analyze(&m.system, &m.e, &d.controller).unwrap();
+    println!("slowest {:?}, near 47.9j {:?}", a.slowest, a.near_wheel_hop);
+    for lm in &a.input_margins {
+        println!("loop broken at u{}: {:?}", lm.input + 1, lm.margins);
+    }
+    assert!(a.stable());
+    // the Hamiltonian norm of the generalized closed loop against a dense grid around its peak
+    let plant_p = halfcar_fmu::design::hinf::algebra::augw(
+        &m.system,
+        &Weight::PRINTED_EQ10.diagonal(2),
+        &halfcar_fmu::design::hinf::static_weight(1e-11, 2),
+    )
+    .unwrap();
+    let cl = halfcar_fmu::design::hinf::norm::balance_realization(&plant_p.close(&d.k).unwrap());
+    let n = hinf_norm(&cl, 1e-9).unwrap();
+    let (grid, w) = grid_peak(&cl, 47.0, 49.0, 20001);
+    println!("closed-loop norm {:.9} at {:.5} rad/s, grid {:.9} at {w:.5}", n.norm, n.peak_frequency, grid);
+    assert!(grid <= n.norm * (1.0 + 1e-8));
+    assert!(n.norm <= d.design.gamma);
+    assert!(eigenvalues(&cl.a).unwrap().iter().all(|p| p.re < 0.0));
+}
+
+#[test]
+fn decentralized_design_reports_its_reduction() {
+    let m = plant();
+    let d = decentralized(&m.system, DecentralizedSpec::default_design()).unwrap();
+    println!("gamma_opt {:.8}, design gamma {:.8}, siso full order {}, reduced {}, discarded {:?}", d.search.gamma_opt, d.design.gamma, d.siso_full.states(), d.siso_reduced.states(), d.discarded);
+    println!("margins {:?}", d.margins);
+    for c in &d.loop_changes {
+        println!("w = {:.4e}: |L_red/L_full - 1| = {:.3e}, phase {:+.4} deg", c.omega, c.relative_change, c.phase_change_deg);
+    }
+    let a = analyze(&m.system, &m.e, &d.controller).unwrap();
+    println!("order {}, slowest {:?}, near 47.9j {:?}", d.controller.order(), a.slowest, a.near_wheel_hop);
+    for lm in &a.input_margins {
+        println!("loop broken at u{}: {:?}", lm.input + 1, lm.margins);
+    }
+    assert_eq!(d.controller.order(), 10);
+    assert_eq!(d.siso_full.states(), 3);
+    assert_eq!(d.discarded.len(), 2);
+    assert!(d.discarded.iter().all(|p| p.norm() > 1e8), "the roll-off poles are far");
+    // the inversion puts a closed-loop pole pair on the axis at the front wheel's zero
+    assert!(a.near_wheel_hop.re.abs() < 1e-6 && (a.near_wheel_hop.im - 47.905).abs() < 1e-3);
+    // every other closed-loop pole is stable
+    assert!(a.poles.iter().filter(|p| (p.im.abs() - 47.905).abs() > 1e-3).all(|p| p.re < 0.0));
+    let wc = d.margins.crossover.unwrap();
+    assert!(d.margins.phase_margin_deg.unwrap() > 60.0);
+    let at_wc = d.loop_changes.iter().find(|c| c.omega == wc).unwrap();
+    assert!(at_wc.relative_change < 0.1, "the reduction changes the loop by {} at crossover", at_wc.relative_change);
+    assert!(d.design.closed_loop_norm <= d.design.gamma);
+}
