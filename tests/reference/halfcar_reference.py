@@ -75,6 +75,9 @@ bumps (the rear ones, 3.17904 s and 3.20904 s, fall between samples and split th
 As an independent cross-check the same cases are integrated with scipy's solve_ivp (DOP853,
 rtol 1e-10, atol 1e-14, max_step 1e-3 s, restarted at every breakpoint), and the largest
 difference is printed and asserted small. The written traces come from the matrix exponential.
+Both simulators (simulate_expm, simulate_ivp) take the system x' = A x + B u + E d as arguments
+and work for any state dimension; controllers/closed_loop_reference.py runs its closed loops
+(no B, E = the closed loop's road columns) through the same two functions.
 
 Cases (zero initial state, t = 0 ... 10 s, 10001 samples every 1e-3 s), written to this folder:
     open_loop_bump.csv  u = 0; bump of eq. (1), H = 0.1 m, L = 0.5 m, v = 60/3.6 m/s:
@@ -544,8 +547,14 @@ def sample_times():
 
 
 def simulate_expm(A, B, E, case):
-    """Exact propagation with the augmented matrix exponential (see module docstring)."""
-    n = 8
+    """Exact propagation of x' = A x + B u(t) + E d(t) from x(0) = 0 with the augmented matrix
+    exponential (see the module docstring); the sampled states (ts, X), X of shape (N_SAMPLES, n).
+
+    Generic in the order n = A.shape[0], so that controllers/closed_loop_reference.py runs its
+    closed loops through it too: A (n x n) the system matrix, B (n x 2) the columns of the
+    piecewise-constant input u(t) of `case` (None: the system has no such input, and the case's
+    u must be zero), E (n x 2) the columns of the road heights d = [d1, d2] of the case's bumps."""
+    n = A.shape[0]
     S = np.zeros((5, 5))
     S[1, 2], S[2, 1] = -case.w0, case.w0
     S[3, 4], S[4, 3] = -case.w0, case.w0
@@ -556,9 +565,12 @@ def simulate_expm(A, B, E, case):
         if key not in cache:
             u1, u2, f_on, r_on = mode
             G = np.zeros((n, 5))
-            G[:, 0] = B @ np.array([u1, u2])
+            if B is not None:
+                G[:, 0] = B @ np.array([u1, u2])
+            elif u1 != 0.0 or u2 != 0.0:
+                raise ValueError(f"case {case.name} has an input u but the system has no B")
             hh = 0.5 * case.H
-            if f_on:
+            if f_on:   # d1 = H/2 (1 - cos(w0 (t - a1)))
                 G[:, 0] += E[:, 0] * hh
                 G[:, 1] -= E[:, 0] * hh
             if r_on:
@@ -588,26 +600,31 @@ def simulate_expm(A, B, E, case):
     return ts, X
 
 
-def simulate_ivp(A, B, E, case):
-    """Cross-check: DOP853, rtol 1e-10, atol 1e-14, max_step 1e-3, restarted at breakpoints."""
+def simulate_ivp(A, B, E, case, rtol=1e-10, atol=1e-14, max_step=1e-3):
+    """Cross-check of simulate_expm (same arguments, B may be None): DOP853 with the given
+    tolerances (defaults: this script's rtol 1e-10, atol 1e-14, max_step 1e-3 s), restarted at the
+    breakpoints."""
     ts = sample_times()
     edges = [0.0] + case.breakpoints() + [T_END]
-    X = np.zeros((N_SAMPLES, 8))
-    x = np.zeros(8)
+    n = A.shape[0]
+    X = np.zeros((N_SAMPLES, n))
+    x = np.zeros(n)
     for a, b in zip(edges[:-1], edges[1:]):
         mode = case.mode(0.5 * (a + b))
         u = np.array(mode[:2])
+        if B is None and np.any(u != 0.0):
+            raise ValueError(f"case {case.name} has an input u but the system has no B")
 
         def f(t, x, u=u, mode=mode):
             d = np.zeros(2)
             for k, (ba, _) in enumerate(case.bumps):
                 if mode[2 + k]:
                     d[k] = 0.5 * case.H * (1.0 - math.cos(case.w0 * (t - ba)))
-            return A @ x + B @ u + E @ d
+            return A @ x + E @ d if B is None else A @ x + B @ u + E @ d
 
         idx = np.nonzero((ts >= a - 1e-12) & (ts <= b + 1e-12))[0]
         t_eval = [a] + [ts[k] for k in idx if a < ts[k] < b] + [b]
-        sol = solve_ivp(f, (a, b), x, method="DOP853", rtol=1e-10, atol=1e-14, max_step=1e-3,
+        sol = solve_ivp(f, (a, b), x, method="DOP853", rtol=rtol, atol=atol, max_step=max_step,
                         t_eval=t_eval)
         assert sol.success, sol.message
         for k in idx:  # samples within 1e-12 s of an edge take the edge value
