@@ -19,4 +19,6 @@ pub static MODELS: &[ModelEntry] = &[
     },
     ModelEntry { info: &generated::decentralizedpid::INFO, create: controllers::decentralized_pid::new_model },
     ModelEntry { info: &generated::sequentialpid::INFO, create: controllers::sequential_pid::new_model },
+    ModelEntry { info: &generated::centralizedhinf::INFO, create: controllers::centralized_hinf::new_model },
+    ModelEntry { info: &generated::decentralizedhinf::INFO, create: controllers::decentralized_hinf::new_model },
 ];

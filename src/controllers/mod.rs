@@ -1,4 +1,4 @@
-//! The five controller FMUs (issue 3, DESIGNS.md): each a thin [`Model`] around a design of
+//! The controller FMUs (the five PI/PID ones of issue 3 and the two H-infinity ones of issue 4, DESIGNS.md): each a thin [`Model`] around a design of
 //! `crate::design`, sharing one LTI-controller model ([`LtiControllerModel`]).
 //!
 //! The design runs in `Model::initialize`, i.e. when the FMU leaves initialization mode, for the
@@ -9,7 +9,9 @@
 //! are computed from the current inputs in `update_outputs`, so they are right as soon as the
 //! master has set the inputs, before the step (direct feedthrough D_c, declared in dependsOn).
 
+pub mod centralized_hinf;
 pub mod centralized_pi;
+pub mod decentralized_hinf;
 pub mod decentralized_pi_inverse;
 pub mod decentralized_pi_state_feedback;
 pub mod decentralized_pid;
