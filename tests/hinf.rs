@@ -108,3 +108,48 @@ fn decentralized_design_reports_its_reduction() {
     assert!(at_wc.relative_change < 0.1, "the reduction changes the loop by {} at crossover", at_wc.relative_change);
     assert!(d.design.closed_loop_norm <= d.design.gamma);
 }
+
+#[test]
+fn a_gamma_below_the_optimum_is_refused_with_a_reason() {
+    use halfcar_fmu::design::hinf::algebra::augw;
+    use halfcar_fmu::design::hinf::static_weight;
+    use halfcar_fmu::design::hinf::synthesis::central_controller;
+    let m = plant();
+    let p = augw(&m.system, &Weight::PRINTED_EQ10.diagonal(2), &static_weight(1e-11, 2)).unwrap();
+    for g in [0.99 * 0.0724584, 0.07, 0.0666] {
+        let e = central_controller(&p, g).err().expect("below gamma_opt nothing may pass the checks");
+        println!("gamma = {g}: {e}");
+        assert!(e.contains("gamma"), "{e}");
+    }
+}
+
+#[test]
+fn the_fmus_design_at_initialization_and_a_failed_synthesis_refuses_it() {
+    use halfcar_fmu::fmi2::variables::{Value, Values};
+    use halfcar_fmu::models::MODELS;
+    for id in ["CentralizedHinf", "DecentralizedHinf"] {
+        let entry = MODELS.iter().find(|e| e.info.model_identifier == id).unwrap();
+        let vr = |name: &str| entry.info.index_of(name).unwrap();
+        let mut values = Values::new(entry.info.variables);
+        let mut model = (entry.create)();
+        model.initialize(&values).unwrap();
+        model.update_outputs(0.0, &mut values);
+        let order = values.integer(vr("controller_order"));
+        let (g_opt, g) = (values.real(vr("gamma_opt")), values.real(vr("gamma")));
+        println!("{id}: order {order}, gamma_opt {g_opt:.8}, gamma {g:.8}, norm {:.8}, residual {:.1e}", values.real(vr("closed_loop_norm")), values.real(vr("riccati_residual")));
+        assert_eq!(model.states().len() as i32, order);
+        assert!(values.real(vr("closed_loop_norm")) <= g && g >= g_opt);
+        assert!(values.real(vr("riccati_residual")) < 1e-9);
+        // A front tyre of zero stiffness puts a pole and a zero of the plant at s = 0: the S/KS
+        // problem's Hamiltonians then have eigenvalues on the axis for every gamma, and the
+        // centralized FMU must refuse to initialize, with the reason. (The decentralized design
+        // inverts the plant instead and reports the closed-loop pole at 0.)
+        values.set(vr("k_tf"), Value::Real(0.0));
+        let e = model.initialize(&values).err();
+        println!("{id} with k_tf = 0: {e:?}");
+        if id == "CentralizedHinf" {
+            let e = e.expect("the synthesis must fail");
+            assert!(e.contains("H-infinity synthesis failed") && e.contains("Riccati"), "{e}");
+        }
+    }
+}
