@@ -39,15 +39,15 @@ fn centralized_controller_reproduces_eq_12() {
     // eq. (12): numerators 4.432e11 s^13 + 2.169e15 s^12, -3.935e11 - 2.168e15, 3.863e11 + 1.751e15,
     // 4.447e11 + 2.293e15; denominator s^14 + 9959 s^13 + 4.956e07 s^12
     let printed = [[(4.432e11, 2.169e15), (-3.935e11, -2.168e15)], [(3.863e11, 1.751e15), (4.447e11, 2.293e15)]];
-    for i in 0..2 {
-        for j in 0..2 {
+    for (i, row) in printed.iter().enumerate() {
+        for (j, &(p13, p12)) in row.iter().enumerate() {
             let tf = transfer_function(&d.k, i, j).unwrap();
             assert_eq!(tf.den.len(), 15);
             let (n13, n12) = (tf.num[1], tf.num[2]);
             println!("K{}{}: {:.4e} s^13 + {:.4e} s^12, den s^14 + {:.2} s^13 + {:.4e} s^12", i + 1, j + 1, n13, n12, tf.den[1], tf.den[2]);
             assert!(tf.num[0].abs() < 1e-6 * n13.abs(), "K is strictly proper");
-            assert!((n13 / printed[i][j].0 - 1.0).abs() < 0.01, "s^13 of K{}{}: {n13:.4e}", i + 1, j + 1);
-            assert!((n12 / printed[i][j].1 - 1.0).abs() < 0.01, "s^12 of K{}{}: {n12:.4e}", i + 1, j + 1);
+            assert!((n13 / p13 - 1.0).abs() < 0.01, "s^13 of K{}{}: {n13:.4e}", i + 1, j + 1);
+            assert!((n12 / p12 - 1.0).abs() < 0.01, "s^12 of K{}{}: {n12:.4e}", i + 1, j + 1);
             assert!((tf.den[1] / 9959.0 - 1.0).abs() < 0.01, "den s^13 {}", tf.den[1]);
             assert!((tf.den[2] / 4.956e7 - 1.0).abs() < 0.01, "den s^12 {}", tf.den[2]);
         }
@@ -117,7 +117,7 @@ fn a_gamma_below_the_optimum_is_refused_with_a_reason() {
     let m = plant();
     let p = augw(&m.system, &Weight::PRINTED_EQ10.diagonal(2), &static_weight(1e-11, 2)).unwrap();
     for g in [0.99 * 0.0724584, 0.07, 0.0666] {
-        let e = central_controller(&p, g).err().expect("below gamma_opt nothing may pass the checks");
+        let e = central_controller(&p, g).expect_err("below gamma_opt nothing may pass the checks");
         println!("gamma = {g}: {e}");
         assert!(e.contains("gamma"), "{e}");
     }

@@ -10,6 +10,9 @@
 //!   control weight, every result checked) and the gamma bisection.
 //! - [`centralized`] and [`decentralized`]: the two designs of the paper.
 
+// The checks are written `!(value < limit)` on purpose: a NaN must fail them.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod algebra;
 pub mod norm;
 pub mod riccati;
@@ -41,7 +44,7 @@ impl Weight {
     /// |w| -> 1/M at high frequency (|S| <= gamma M there), 1/A at s = 0, crossing 1 near
     /// omega_B. Eq. (10) is M = 15, A = 1e-4, omega_B = 4.643 rad/s, n = 3.
     pub fn skogestad(m: f64, a: f64, omega_b: f64, n: usize) -> Result<Weight, String> {
-        if !(m.is_finite() && m > 0.0 && a.is_finite() && a > 0.0 && omega_b.is_finite() && omega_b > 0.0 && n >= 1 && n <= 8) {
+        if !(m.is_finite() && m > 0.0 && a.is_finite() && a > 0.0 && omega_b.is_finite() && omega_b > 0.0 && (1..=8).contains(&n)) {
             return Err(format!("the weight needs M > 0, A > 0, omega_B > 0 and 1 <= n <= 8 (M = {m}, A = {a}, omega_B = {omega_b}, n = {n})"));
         }
         let (mn, an) = (m.powf(1.0 / n as f64), a.powf(1.0 / n as f64));
