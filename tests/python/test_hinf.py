@@ -172,8 +172,10 @@ def test_closed_loop_bump_matches_the_continuous_reference(model_identifier):
         err = np.max(np.abs(sim[:, col] - ref[:, col]))
         print(f"{model_identifier} {name}: peak {peak:.4e}, max error {err:.3e} ({err / peak:.2e} of peak) at h = {H_STEP}")
         # Centralized: 3e-4 of peak at h = 1e-5. Decentralized: 1.4% (x_b, phi) at 1e-5, 1.0% at 2.5e-6, 6% at
-        # 1e-4: the 3e-5 controller mismatch lets the undamped front-wheel oscillation of the inverted zero
-        # (x_f about 7 cm, for ever) leak into x_b and phi, which the decoupler otherwise keeps out; that
-        # part does not shrink with h. So the decentralized loop is held to 2%, not the 1%.
+        # 1e-4. Of that, 0.83% is not sampling: the continuous loop with the Rust controller differs from the
+        # continuous loop with sb10fd's by 0.83% of peak in x_b and phi (0.2% in u1, u2). The 3e-5 controller
+        # mismatch lets the undamped front-wheel oscillation of the inverted zero (x_f about 7 cm, for ever)
+        # leak into x_b and phi, which an exact inverse keeps out. So the decentralized loop is held to 2%,
+        # not the 1%.
         limit = 0.01 if model_identifier == "CentralizedHinf" else 0.02
         assert err <= limit * peak, (name, err, peak)
