@@ -9,7 +9,7 @@
 -->
 <fmu modelIdentifier="CentralizedHinf"
      description="Centralized H-infinity (section 3.1.2, eq. 10-12): S/KS mixed sensitivity with Ws = diag(w, w), w = 0.066667 (s+11.45)^3/(s+0.2154)^3, Wu = 1e-11 I, central controller at 1.0094 gamma_opt, which reproduces eq. (12)"
-     stopTime="10" stepSize="1e-5">
+     stopTime="10" stepSize="1e-4">
   <logCategory name="logStatusError" description="Calls refused with fmi2Error: wrong state, bad arguments, bad values"/>
   <logCategory name="logStatusWarning" description="Calls that succeed with fmi2Warning"/>
   <logCategory name="logEvents" description="Lifecycle: instantiate, initialization, reset, terminate"/>
