@@ -179,3 +179,25 @@ def test_closed_loop_bump_matches_the_continuous_reference(model_identifier):
         # not the 1%.
         limit = 0.01 if model_identifier == "CentralizedHinf" else 0.02
         assert err <= limit * peak, (name, err, peak)
+
+
+def test_a_failed_synthesis_refuses_initialization_with_the_reason_logged(capfd):
+    # k_tf = 0 puts a pole and a zero of the plant at s = 0: no gamma passes the Riccati checks.
+    path = REPO / "fmu" / "CentralizedHinf.fmu"
+    unzipdir = fmpy.extract(str(path))
+    md = read_model_description(unzipdir)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    s = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="CentralizedHinf", instanceName="failing")
+    s.instantiate(loggingOn=True)
+    try:
+        s.setupExperiment(startTime=0.0)
+        s.setReal([vr["k_tf"]], [0.0])
+        s.enterInitializationMode()
+        with pytest.raises(Exception):
+            s.exitInitializationMode()
+    finally:
+        s.freeInstance()
+    out = capfd.readouterr()
+    text = out.out + out.err
+    print(text)
+    assert "H-infinity synthesis failed" in text and "Riccati" in text
