@@ -16,7 +16,7 @@ import numpy as np
 
 import fmpy
 from fmpy import read_model_description
-from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2True, fmi2ValueReference
+from fmpy.fmi2 import FMU2Slave, fmi2Integer, fmi2Real, fmi2True, fmi2ValueReference
 
 from conftest import CALLBACKS, REPO, unique_name
 
@@ -58,8 +58,13 @@ def load(model_identifier: str) -> LoadedFmu:
 
 
 def closed_loop(controller_id: str, h: float, t_end: float = 10.0, every: int = 1,
-                plant_params: dict | None = None, controller_params: dict | None = None):
+                plant_params: dict | None = None, controller_params: dict | None = None,
+                interpolate: bool = False):
     """Runs the bump with HalfCar and the controller; returns (time, {name: samples}).
+
+    interpolate: also pass first derivatives along every connection (fmi2GetRealOutputDerivatives
+    -> fmi2SetRealInputDerivatives), so each FMU sees its inputs as ramps over the step instead of
+    holds (first-order extrapolation; canInterpolateInputs of both FMUs).
 
     Samples are taken every `every` steps. A run that blows up (non-finite or > 1e6 m) stops early
     and returns what it has, with 'diverged' = True."""
@@ -90,6 +95,10 @@ def closed_loop(controller_id: str, h: float, t_end: float = 10.0, every: int = 
         rec = refs(pvr, RECORDED)
         y = (fmi2Real * len(links))()
         u = (fmi2Real * 2)()
+        dy = (fmi2Real * len(links))()
+        du = (fmi2Real * 2)()
+        ones_y = (fmi2Integer * len(links))(*([1] * len(links)))
+        ones_u = (fmi2Integer * 2)(1, 1)
         r = (fmi2Real * len(RECORDED))()
         pc, cc = plant.component, ctrl.component
         n = int(round(t_end / h))
@@ -99,8 +108,14 @@ def closed_loop(controller_id: str, h: float, t_end: float = 10.0, every: int = 
             t = k * h
             plant.fmi2GetReal(pc, y_refs, len(links), y)
             ctrl.fmi2SetReal(cc, c_in, len(links), y)
+            if interpolate:
+                plant.fmi2GetRealOutputDerivatives(pc, y_refs, len(links), ones_y, dy)
+                ctrl.fmi2SetRealInputDerivatives(cc, c_in, len(links), ones_y, dy)
             ctrl.fmi2GetReal(cc, c_out, 2, u)
             plant.fmi2SetReal(pc, p_in, 2, u)
+            if interpolate:
+                ctrl.fmi2GetRealOutputDerivatives(cc, c_out, 2, ones_u, du)
+                plant.fmi2SetRealInputDerivatives(pc, p_in, 2, ones_u, du)
             if k % every == 0 or k == n:
                 plant.fmi2GetReal(pc, rec, len(RECORDED), r)
                 row = list(r)

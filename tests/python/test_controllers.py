@@ -60,10 +60,10 @@ def compared_signals(name: str) -> tuple[str, ...]:
     return ("u1", "u2") if name == "DecentralizedPIStateFeedback" else SIGNALS
 
 
-def deviations(name: str, h: float, t_end: float = 10.0) -> dict:
+def deviations(name: str, h: float, t_end: float = 10.0, interpolate: bool = False) -> dict:
     """Per signal: (max trace error / reference peak, peak / reference peak - 1), at step h."""
     every = max(1, int(round(1e-3 / h)))
-    time, data = closed_loop(name, h, t_end=t_end, every=every)
+    time, data = closed_loop(name, h, t_end=t_end, every=every, interpolate=interpolate)
     ref = read_reference(f"controllers/{name}.csv")
     keep = ref["time"] <= t_end + 1e-12
     result = {"diverged": data["diverged"], "data": data, "time": time}
