@@ -39,6 +39,35 @@ struct ScalarVariableXml {
     value_reference: u32,
     #[serde(rename = "@causality", default)]
     causality: Option<String>,
+    #[serde(rename = "Real", default)]
+    real: Option<TypeXml>,
+    #[serde(rename = "Integer", default)]
+    integer: Option<TypeXml>,
+    #[serde(rename = "Boolean", default)]
+    boolean: Option<TypeXml>,
+}
+
+/// The type element of a ScalarVariable (`<Real/>`, `<Integer/>`, ...); its attributes are not needed.
+#[derive(Deserialize)]
+struct TypeXml {}
+
+/// The type of a variable, from the element inside its ScalarVariable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VariableType {
+    Real,
+    Integer,
+    Boolean,
+    /// String or Enumeration: not read by this master.
+    Other,
+}
+
+/// One variable of a modelDescription.xml, as the master needs it.
+#[derive(Clone, Debug)]
+pub struct Variable {
+    pub name: String,
+    pub value_reference: fmi2ValueReference,
+    pub causality: String,
+    pub var_type: VariableType,
 }
 
 /// What the master needs from a modelDescription.xml.
@@ -50,6 +79,8 @@ pub struct ModelDescription {
     pub variables: HashMap<String, (fmi2ValueReference, String)>,
     /// Output names in declaration order.
     pub outputs: Vec<String>,
+    /// Every variable in declaration order, with its type.
+    pub all: Vec<Variable>,
 }
 
 impl ModelDescription {
@@ -58,14 +89,25 @@ impl ModelDescription {
             serde_xml_rs::from_str(text).map_err(|e| format!("modelDescription.xml: {e}"))?;
         let mut variables = HashMap::new();
         let mut outputs = Vec::new();
+        let mut all = Vec::new();
         for v in xml.model_variables.variables {
             let causality = v.causality.unwrap_or_else(|| "local".into());
             if causality == "output" {
                 outputs.push(v.name.clone());
             }
+            let var_type = if v.real.is_some() {
+                VariableType::Real
+            } else if v.integer.is_some() {
+                VariableType::Integer
+            } else if v.boolean.is_some() {
+                VariableType::Boolean
+            } else {
+                VariableType::Other
+            };
+            all.push(Variable { name: v.name.clone(), value_reference: v.value_reference, causality: causality.clone(), var_type });
             variables.insert(v.name, (v.value_reference, causality));
         }
-        Ok(ModelDescription { guid: xml.guid, model_identifier: xml.co_simulation.model_identifier, variables, outputs })
+        Ok(ModelDescription { guid: xml.guid, model_identifier: xml.co_simulation.model_identifier, variables, outputs, all })
     }
 
     pub fn reference(&self, name: &str) -> Result<fmi2ValueReference, String> {
@@ -77,6 +119,7 @@ impl ModelDescription {
 }
 
 type GetRealFn = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Real) -> fmi2Status;
+type GetIntegerFn = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Integer) -> fmi2Status;
 type SetRealFn = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Real) -> fmi2Status;
 type InstantiateFn = unsafe extern "C" fn(
     fmi2String,
@@ -101,6 +144,7 @@ struct Functions {
     exit_initialization_mode: ComponentFn,
     terminate: ComponentFn,
     get_real: GetRealFn,
+    get_integer: GetIntegerFn,
     set_real: SetRealFn,
     do_step: DoStepFn,
 }
@@ -176,6 +220,7 @@ impl LoadedFmu {
                 )?),
                 terminate: std::mem::transmute::<*mut c_void, ComponentFn>(symbol("fmi2Terminate")?),
                 get_real: std::mem::transmute::<*mut c_void, GetRealFn>(symbol("fmi2GetReal")?),
+                get_integer: std::mem::transmute::<*mut c_void, GetIntegerFn>(symbol("fmi2GetInteger")?),
                 set_real: std::mem::transmute::<*mut c_void, SetRealFn>(symbol("fmi2SetReal")?),
                 do_step: std::mem::transmute::<*mut c_void, DoStepFn>(symbol("fmi2DoStep")?),
             }
@@ -289,6 +334,38 @@ impl Slave<'_> {
         // SAFETY: both arrays hold n elements.
         let status = unsafe { (self.fmu.functions.get_real)(self.component, references.as_ptr(), n, values.as_mut_ptr()) };
         self.check("fmi2GetReal", status)
+    }
+
+    pub fn get_integer(&mut self, references: &[fmi2ValueReference], values: &mut [fmi2Integer]) -> Result<(), String> {
+        let n = references.len().min(values.len());
+        // SAFETY: both arrays hold n elements.
+        let status =
+            unsafe { (self.fmu.functions.get_integer)(self.component, references.as_ptr(), n, values.as_mut_ptr()) };
+        self.check("fmi2GetInteger", status)
+    }
+
+    /// Every calculated parameter of type Real or Integer (the design's gains, order, closed-loop
+    /// analysis), by name, in declaration order. Call after initialization.
+    pub fn calculated_parameters(&mut self) -> Result<Vec<(String, f64)>, String> {
+        let variables: Vec<Variable> =
+            self.fmu.description.all.iter().filter(|v| v.causality == "calculatedParameter").cloned().collect();
+        let mut out = Vec::new();
+        for v in variables {
+            match v.var_type {
+                VariableType::Real => {
+                    let mut value = [0.0];
+                    self.get(&[v.value_reference], &mut value)?;
+                    out.push((v.name, value[0]));
+                }
+                VariableType::Integer => {
+                    let mut value = [0];
+                    self.get_integer(&[v.value_reference], &mut value)?;
+                    out.push((v.name, value[0] as f64));
+                }
+                _ => {}
+            }
+        }
+        Ok(out)
     }
 
     pub fn do_step(&mut self, time: f64, step: f64) -> Result<(), String> {

@@ -7,6 +7,12 @@
 //!   controller outputs (direct feedthrough) -> plant inputs u1, u2
 //!   record; then both do a step of length h from t
 //! ```
+//!
+//! `tests/python/cosim.py` makes the same fmi2 calls in the same order through fmpy, so both
+//! masters give the same numbers to rounding. `run_bump` computes the figures (`Summary`) over
+//! every communication point while it keeps only every n-th in the trace, so that runs of millions
+//! of steps stay small in memory. A loop that blows up ends its run (`Run::diverged_at`) instead
+//! of handing non-finite values to an FMU.
 
 pub mod fmu;
 
@@ -21,9 +27,33 @@ pub struct Scenario {
     pub step: f64,
     pub end_time: f64,
     pub plant_parameters: Vec<(String, f64)>,
+    /// Keep every `record_every`-th communication point in the trace (and the last one); the
+    /// figures of `Run::summary` use every point all the same. 0 or 1: keep all.
+    pub record_every: usize,
 }
 
-/// Samples of named signals at every communication point.
+/// A co-simulated bump: the (thinned) trace, the figures over every communication point, and
+/// what the controller reports about itself.
+#[derive(Clone, Debug)]
+pub struct Run {
+    pub trace: Trace,
+    pub summary: Summary,
+    /// Communication steps done.
+    pub steps: usize,
+    /// The time at which the loop blew up (a non-finite output or |x_b| > 1e6 m), if it did;
+    /// the run stops there and the figures cover what was done.
+    pub diverged_at: Option<f64>,
+    /// The controller's calculated parameters after initialization (order, gains, analysis).
+    pub controller_parameters: Vec<(String, f64)>,
+}
+
+impl Run {
+    pub fn controller_parameter(&self, name: &str) -> Option<f64> {
+        self.controller_parameters.iter().find(|(n, _)| n == name).map(|(_, v)| *v)
+    }
+}
+
+/// Samples of named signals at communication points.
 #[derive(Clone, Debug, Default)]
 pub struct Trace {
     pub names: Vec<String>,
@@ -37,6 +67,7 @@ impl Trace {
         Some(self.rows.iter().map(|r| r[index]).collect())
     }
 
+    /// time, then every signal; values round-trip exactly (shortest representation).
     pub fn to_csv(&self) -> String {
         let mut out = format!("time,{}\n", self.names.join(","));
         for (t, row) in self.time.iter().zip(&self.rows) {
@@ -92,14 +123,36 @@ fn wire(plant: &Slave, controller: Option<&Slave>) -> Result<Wiring, String> {
     Ok(wiring)
 }
 
-/// Runs the plant alone (`controller` None) or in closed loop with a controller FMU.
+/// Runs the plant alone (`controller` None) or in closed loop with a controller FMU; the trace
+/// keeps every communication point.
 pub fn co_simulate(plant_fmu: &LoadedFmu, controller_fmu: Option<&LoadedFmu>, scenario: &Scenario) -> Result<Trace, String> {
-    if !(scenario.step > 0.0 && scenario.end_time > 0.0) {
+    let scenario = Scenario { record_every: 1, ..scenario.clone() };
+    let run = run_bump(plant_fmu, controller_fmu, &scenario, |_| f64::NAN)?;
+    match run.diverged_at {
+        Some(t) => Err(format!("the loop diverged at t = {t} s")),
+        None => Ok(run.trace),
+    }
+}
+
+/// |x_b| above this (m) counts as a diverged loop.
+const DIVERGED: f64 = 1e6;
+
+/// The co-simulation of the module docs, with the figures computed over every communication
+/// point. `parameter` gives the plant parameters the figures need (b1, b2, masses, tyre
+/// stiffnesses) as the run uses them.
+pub fn run_bump(
+    plant_fmu: &LoadedFmu,
+    controller_fmu: Option<&LoadedFmu>,
+    scenario: &Scenario,
+    parameter: impl Fn(&str) -> f64,
+) -> Result<Run, String> {
+    if !(scenario.step > 0.0 && scenario.end_time > 0.0 && scenario.step.is_finite() && scenario.end_time.is_finite()) {
         return Err(format!("step {} and end time {} must be positive", scenario.step, scenario.end_time));
     }
     let mut plant = plant_fmu.instantiate("plant")?;
     let parameters: Vec<(&str, f64)> = scenario.plant_parameters.iter().map(|(n, v)| (n.as_str(), *v)).collect();
     plant.initialize(0.0, &parameters)?;
+    let mut controller_parameters = Vec::new();
     let mut controller = match controller_fmu {
         Some(fmu) => {
             let mut slave = fmu.instantiate("controller")?;
@@ -107,6 +160,7 @@ pub fn co_simulate(plant_fmu: &LoadedFmu, controller_fmu: Option<&LoadedFmu>, sc
             let shared: Vec<(&str, f64)> =
                 parameters.iter().filter(|(n, _)| slave.description().variables.contains_key(*n)).copied().collect();
             slave.initialize(0.0, &shared)?;
+            controller_parameters = slave.calculated_parameters()?;
             Some(slave)
         }
         None => None,
@@ -114,28 +168,49 @@ pub fn co_simulate(plant_fmu: &LoadedFmu, controller_fmu: Option<&LoadedFmu>, sc
     let wiring = wire(&plant, controller.as_ref())?;
     let mut names = wiring.plant_output_names.clone();
     names.extend(["u1".to_string(), "u2".to_string()]);
+    let mut accumulator = Accumulator::new(&names, scenario.end_time, &parameter)?;
     let mut trace = Trace { names, ..Trace::default() };
     let steps = (scenario.end_time / scenario.step).round() as usize;
+    let every = scenario.record_every.max(1);
+    let x_b = trace.names.iter().position(|n| n == "x_b").ok_or("the plant has no output x_b")?;
     let mut y = vec![0.0; wiring.plant_outputs.len()];
     let mut u = vec![0.0; wiring.controller_outputs.len()];
     let (u1, u2) = (plant.references(&["u1"])?[0], plant.references(&["u2"])?[0]);
+    let mut row = vec![0.0; trace.names.len()];
+    let mut diverged_at = None;
+    let mut done = 0;
     for k in 0..=steps {
         let time = k as f64 * scenario.step;
         plant.get(&wiring.plant_outputs, &mut y)?;
         if let Some(controller) = controller.as_mut() {
+            if y.iter().any(|v| !v.is_finite()) {
+                diverged_at = Some(time);
+                break;
+            }
             let (references, values): (Vec<u32>, Vec<f64>) =
                 wiring.controller_inputs.iter().map(|(i, r)| (*r, y[*i])).unzip();
             controller.set(&references, &values)?;
             controller.get(&wiring.controller_outputs, &mut u)?;
+            if u.iter().any(|v| !v.is_finite()) {
+                diverged_at = Some(time);
+                break;
+            }
             plant.set(&wiring.plant_inputs, &u)?;
             plant.get(&wiring.plant_outputs, &mut y)?;
         }
         let mut forces = [0.0; 2];
         plant.get(&[u1, u2], &mut forces)?;
-        let mut row = y.clone();
-        row.extend(forces);
-        trace.time.push(time);
-        trace.rows.push(row);
+        row[..y.len()].copy_from_slice(&y);
+        row[y.len()..].copy_from_slice(&forces);
+        accumulator.add(time, &row);
+        if k % every == 0 || k == steps {
+            trace.time.push(time);
+            trace.rows.push(row.clone());
+        }
+        if row[x_b].abs() > DIVERGED || row.iter().any(|v| !v.is_finite()) {
+            diverged_at = Some(time);
+            break;
+        }
         if k == steps {
             break;
         }
@@ -143,15 +218,19 @@ pub fn co_simulate(plant_fmu: &LoadedFmu, controller_fmu: Option<&LoadedFmu>, sc
         if let Some(controller) = controller.as_mut() {
             controller.do_step(time, scenario.step)?;
         }
+        done += 1;
     }
     plant.terminate()?;
     if let Some(controller) = controller.as_mut() {
         controller.terminate()?;
     }
-    Ok(trace)
+    let summary = accumulator.finish(&parameter);
+    Ok(Run { trace, summary, steps: done, diverged_at, controller_parameters })
 }
 
-/// The figures of a bump run.
+/// The figures of a bump run. Peaks are of the absolute value, over every communication point
+/// from t = 0; RMS values are over the same points (the paper's "RMSE" of Table IV: the reference
+/// is zero).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Summary {
     pub peak_x_b: f64,
@@ -162,8 +241,15 @@ pub struct Summary {
     pub rms_phi: f64,
     pub peak_u1: f64,
     pub peak_u2: f64,
-    /// Last time |x_b| exceeds 2% of its peak.
+    /// Required power: the peak over time of |u1 s_f'| + |u2 s_r'|, the summed magnitudes of the
+    /// power each actuator puts into (or takes from) its suspension, with the deflection rates
+    /// s_f' = v_b - b1 phi_dot - v_f and s_r' = v_b + b2 phi_dot - v_r. W.
+    pub peak_power: f64,
+    pub peak_power_time: f64,
+    /// Last time |x_b| exceeds 2% of its peak (the end time if it still does there).
     pub settling_time: f64,
+    /// The last time of the run.
+    pub end_time: f64,
     pub peak_suspension_travel_front: f64,
     pub peak_suspension_travel_rear: f64,
     /// Largest tyre extension beyond the road (positive: the tyre unloads).
@@ -174,47 +260,145 @@ pub struct Summary {
     pub static_tyre_deflection_rear: f64,
     pub peak_a_b: f64,
     pub rms_a_b: f64,
+    pub peak_x_f: f64,
+    /// What is still moving at the end: max |x_f| and |u1| over the last second of the run
+    /// (t >= end - 1 s).
+    pub end_x_f: f64,
+    pub end_u1: f64,
 }
 
-fn peak_with_time(time: &[f64], values: &[f64]) -> (f64, f64) {
-    values.iter().zip(time).fold((0.0, 0.0), |(p, pt), (v, t)| if v.abs() > p { (v.abs(), *t) } else { (p, pt) })
+/// Streaming computation of a `Summary`, one communication point at a time.
+struct Accumulator {
+    columns: [usize; 14],
+    window_start: f64,
+    b1: f64,
+    b2: f64,
+    count: usize,
+    abs_x_b: Vec<(f64, f64)>,
+    peak: [(f64, f64); 8],
+    squares: [f64; 3],
+    tyre: [f64; 2],
+    end: [f64; 2],
+    peak_x_f: f64,
+    last_time: f64,
 }
 
-fn rms(values: &[f64]) -> f64 {
-    (values.iter().map(|v| v * v).sum::<f64>() / values.len().max(1) as f64).sqrt()
+const COLUMNS: [&str; 14] = [
+    "x_b",
+    "phi",
+    "u1",
+    "u2",
+    "a_b",
+    "suspension_deflection_front",
+    "suspension_deflection_rear",
+    "tyre_deflection_front",
+    "tyre_deflection_rear",
+    "v_b",
+    "phi_dot",
+    "v_f",
+    "v_r",
+    "x_f",
+];
+
+/// The trailing window of "what is still moving at the end", s.
+pub const END_WINDOW: f64 = 1.0;
+
+impl Accumulator {
+    fn new(names: &[String], end_time: f64, parameter: &impl Fn(&str) -> f64) -> Result<Accumulator, String> {
+        let mut columns = [0; 14];
+        for (slot, name) in columns.iter_mut().zip(COLUMNS) {
+            *slot = names.iter().position(|n| n == name).ok_or_else(|| format!("the trace has no {name}"))?;
+        }
+        Ok(Accumulator {
+            columns,
+            window_start: end_time - END_WINDOW,
+            b1: parameter("b1"),
+            b2: parameter("b2"),
+            count: 0,
+            abs_x_b: Vec::new(),
+            peak: [(0.0, 0.0); 8],
+            squares: [0.0; 3],
+            tyre: [f64::NEG_INFINITY; 2],
+            end: [0.0; 2],
+            peak_x_f: 0.0,
+            last_time: 0.0,
+        })
+    }
+
+    fn add(&mut self, time: f64, row: &[f64]) {
+        let v = |i: usize| row[self.columns[i]];
+        let (x_b, phi, u1, u2, a_b) = (v(0), v(1), v(2), v(3), v(4));
+        let rate_front = v(9) - self.b1 * v(10) - v(11);
+        let rate_rear = v(9) + self.b2 * v(10) - v(12);
+        let power = (u1 * rate_front).abs() + (u2 * rate_rear).abs();
+        let peaks = [x_b, phi, u1, u2, power, v(5), v(6), a_b];
+        for (p, value) in self.peak.iter_mut().zip(peaks) {
+            if value.abs() > p.0 {
+                *p = (value.abs(), time);
+            }
+        }
+        for (s, value) in self.squares.iter_mut().zip([x_b, phi, a_b]) {
+            *s += value * value;
+        }
+        self.tyre[0] = self.tyre[0].max(v(7));
+        self.tyre[1] = self.tyre[1].max(v(8));
+        if time >= self.window_start {
+            self.end[0] = self.end[0].max(v(13).abs());
+            self.end[1] = self.end[1].max(u1.abs());
+        }
+        self.peak_x_f = self.peak_x_f.max(v(13).abs());
+        self.abs_x_b.push((time, x_b.abs()));
+        self.count += 1;
+        self.last_time = time;
+    }
+}
+
+impl Accumulator {
+    fn finish(self, parameter: &impl Fn(&str) -> f64) -> Summary {
+        let count = self.count.max(1) as f64;
+        let rms = |i: usize| (self.squares[i] / count).sqrt();
+        let peak_x_b = self.peak[0].0;
+        let settling_time =
+            self.abs_x_b.iter().filter(|(_, v)| *v > 0.02 * peak_x_b).map(|(t, _)| *t).fold(0.0, f64::max);
+        let (m_b, b1, b2) = (parameter("m_b"), parameter("b1"), parameter("b2"));
+        Summary {
+            peak_x_b,
+            peak_x_b_time: self.peak[0].1,
+            peak_phi: self.peak[1].0,
+            peak_phi_time: self.peak[1].1,
+            rms_x_b: rms(0),
+            rms_phi: rms(1),
+            peak_u1: self.peak[2].0,
+            peak_u2: self.peak[3].0,
+            peak_power: self.peak[4].0,
+            peak_power_time: self.peak[4].1,
+            settling_time,
+            end_time: self.last_time,
+            peak_suspension_travel_front: self.peak[5].0,
+            peak_suspension_travel_rear: self.peak[6].0,
+            peak_tyre_extension_front: self.tyre[0],
+            peak_tyre_extension_rear: self.tyre[1],
+            static_tyre_deflection_front: (m_b * GRAVITY * b2 / (b1 + b2) + parameter("m_wf") * GRAVITY) / parameter("k_tf"),
+            static_tyre_deflection_rear: (m_b * GRAVITY * b1 / (b1 + b2) + parameter("m_wr") * GRAVITY) / parameter("k_tr"),
+            peak_a_b: self.peak[7].0,
+            rms_a_b: rms(2),
+            peak_x_f: self.peak_x_f,
+            end_x_f: self.end[0],
+            end_u1: self.end[1],
+        }
+    }
 }
 
 impl Summary {
-    /// Figures of a trace; `parameter` gives the plant parameters (for the static tyre loads).
+    /// Figures of a trace (every row counts); `parameter` gives the plant parameters (b1, b2 for
+    /// the deflection rates, masses and tyre stiffnesses for the static tyre loads).
     pub fn of(trace: &Trace, parameter: impl Fn(&str) -> f64) -> Result<Summary, String> {
-        let column = |name: &str| trace.column(name).ok_or_else(|| format!("the trace has no {name}"));
-        let (x_b, phi, a_b) = (column("x_b")?, column("phi")?, column("a_b")?);
-        let (peak_x_b, peak_x_b_time) = peak_with_time(&trace.time, &x_b);
-        let (peak_phi, peak_phi_time) = peak_with_time(&trace.time, &phi);
-        let settling_time =
-            trace.time.iter().zip(&x_b).filter(|(_, v)| v.abs() > 0.02 * peak_x_b).map(|(t, _)| *t).fold(0.0, f64::max);
-        let peak = |name: &str| column(name).map(|v| v.iter().fold(0.0f64, |m, x| m.max(x.abs())));
-        let max = |name: &str| column(name).map(|v| v.iter().fold(f64::NEG_INFINITY, |m, x| m.max(*x)));
-        let (m_b, b1, b2) = (parameter("m_b"), parameter("b1"), parameter("b2"));
-        Ok(Summary {
-            peak_x_b,
-            peak_x_b_time,
-            peak_phi,
-            peak_phi_time,
-            rms_x_b: rms(&x_b),
-            rms_phi: rms(&phi),
-            peak_u1: peak("u1")?,
-            peak_u2: peak("u2")?,
-            settling_time,
-            peak_suspension_travel_front: peak("suspension_deflection_front")?,
-            peak_suspension_travel_rear: peak("suspension_deflection_rear")?,
-            peak_tyre_extension_front: max("tyre_deflection_front")?,
-            peak_tyre_extension_rear: max("tyre_deflection_rear")?,
-            static_tyre_deflection_front: (m_b * GRAVITY * b2 / (b1 + b2) + parameter("m_wf") * GRAVITY) / parameter("k_tf"),
-            static_tyre_deflection_rear: (m_b * GRAVITY * b1 / (b1 + b2) + parameter("m_wr") * GRAVITY) / parameter("k_tr"),
-            peak_a_b: peak("a_b")?,
-            rms_a_b: rms(&a_b),
-        })
+        let end_time = trace.time.last().copied().unwrap_or(0.0);
+        let mut accumulator = Accumulator::new(&trace.names, end_time, &parameter)?;
+        for (t, row) in trace.time.iter().zip(&trace.rows) {
+            accumulator.add(*t, row);
+        }
+        Ok(accumulator.finish(&parameter))
     }
 
     pub fn front_tyre_lifts_off(&self) -> bool {
@@ -223,5 +407,10 @@ impl Summary {
 
     pub fn rear_tyre_lifts_off(&self) -> bool {
         self.peak_tyre_extension_rear > self.static_tyre_deflection_rear
+    }
+
+    /// |x_b| is still above 2% of its peak at the end of the run.
+    pub fn settled(&self) -> bool {
+        self.settling_time < self.end_time
     }
 }
