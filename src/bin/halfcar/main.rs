@@ -1,63 +1,178 @@
 //! `halfcar`: the main job. Loads the packaged FMUs from `fmu/` through their C ABI, runs the
-//! road-bump scenario, prints the figures and writes the traces.
+//! road-bump scenario for the open loop and every controller FMU found there, prints a table like
+//! the paper's Tables III and IV with the physics beside it, and writes traces, the table (CSV,
+//! JSON, Markdown) and plots.
 
+mod plots;
+mod report;
+
+use halfcar_fmu::design::analysis::{damping_ratio, eigenvalues, nearest_pole, WHEEL_HOP};
+use halfcar_fmu::design::transfer::C64;
 use halfcar_fmu::fmi2::variables::StartValue;
 use halfcar_fmu::generated::halfcar::VARIABLES as PLANT_VARIABLES;
+use halfcar_fmu::halfcar::parameters::HalfCarParameters;
 use halfcar_fmu::master::fmu::LoadedFmu;
-use halfcar_fmu::master::{co_simulate, Scenario, Summary};
-use std::path::PathBuf;
+use halfcar_fmu::master::{run_bump, Run, Scenario};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 use std::time::Instant;
 
+/// Communication step per controller, s: the step at which the co-simulated loop reproduces the
+/// continuous reference within 1 % in x_b, phi, u1, u2 (CONVERGED_STEP of
+/// tests/python/test_controllers.py, asserted there). USABLE_STEP there (the largest step within
+/// 5 %) is 5 times larger for the PI designs and 4-8 times larger for the others.
+const STEP_TABLE: &[(&str, f64)] = &[
+    ("CentralizedPI", 1e-4),
+    ("DecentralizedPIInverse", 1e-4),
+    ("DecentralizedPIStateFeedback", 2.5e-6),
+    ("DecentralizedPID", 2.5e-6),
+    ("SequentialPID", 2.5e-6),
+];
+
+/// Step of a controller that is not in the table: small enough for loops crossing over near
+/// 1e4 rad/s (h w_c = 0.1), and 1e6 steps over the 10 s run.
+const UNKNOWN_STEP: f64 = 1e-5;
+
+/// Step of the open loop: the plant's doStep is exact for any step (the bump is integrated
+/// exactly, split where a wheel gets on or off it), so the step only sets the sampling.
+const OPEN_LOOP_STEP: f64 = 1e-3;
+
 const HELP: &str = "\
-halfcar: co-simulate the HalfCar FMU over the paper's road bump, loading fmu/*.fmu through
-their FMI 2.0 C ABI (unzip, dlopen, fmi2* calls) like any importing tool.
+halfcar: co-simulate the HalfCar FMU over the paper's road bump, open loop and in closed loop
+with every controller FMU in fmu/, loading the .fmu files through their FMI 2.0 C ABI (unzip,
+dlopen, fmi2* calls) like any importing tool. Prints a table like the paper's Tables III/IV and the
+physics beside it; writes traces, the table and plots to the output folder.
 
 USAGE: cargo run --release -- [OPTIONS]
 
 OPTIONS:
-  --fmu-dir DIR        where the packaged FMUs are (default: fmu)
-  --out DIR            where to write the CSV traces (default: results)
-  --step SECONDS       communication step (default: 0.001)
+  --controllers A,B    controller FMUs to run, by model identifier (fmu/<A>.fmu); 'none': the open
+                       loop only (default: every .fmu in --fmu-dir except HalfCar)
+  --no-open-loop       skip the open-loop run
+  --step SECONDS       one communication step for every run (default: per controller, see below)
   --end SECONDS        end time (default: 10)
-  --speed M_PER_S      vehicle speed (default: 16.6667, i.e. 60 km/h)
-  --bump-height M      bump height H (default: 0.1)
-  --bump-length M      bump length L (default: 0.5)
+  --speed M_PER_S      vehicle speed in m/s (default: 16.6667, i.e. 60 km/h)
+  --bump-height M      bump height H (default: 0.1; negative: a pothole)
+  --bump-length M      bump length L along the road (default: 0.5)
+  --bump-time SECONDS  time at which the front wheel meets the bump (default: 3)
+  --out DIR            output folder (default: results)
+  --record SECONDS     sampling interval of the written traces and plots (default: 0.001; the
+                       table uses every communication point)
+  --jobs N             runs in parallel (default: the number of CPUs)
+  --no-plots           write no PNG
+  --fmu-dir DIR        where the packaged FMUs are (default: fmu)
   -h, --help           this text
+
+DEFAULT COMMUNICATION STEPS (the loop is within 1 % of the continuous-time reference in x_b, phi,
+u1, u2 at these steps; tests/python/test_controllers.py, CONVERGED_STEP):
+  open loop                      1e-3 s  (the plant's step is exact: any step gives the same trace)
+  CentralizedPI                  1e-4 s  (largest step within 5 %: 5e-4 s)
+  DecentralizedPIInverse         1e-4 s  (5e-4 s)
+  DecentralizedPIStateFeedback   2.5e-6 s (2e-5 s)
+  DecentralizedPID               2.5e-6 s (1e-5 s)
+  SequentialPID                  2.5e-6 s (1e-5 s)
+  any other controller           1e-5 s  (unknown: pick yours with --step)
+The sampling error of this master (zero-order hold both ways) is first order in the step.
+
+OUTPUT (in --out):
+  table.csv, table.json, table.md   the figures below, one row per run (full precision in CSV/JSON)
+  <run>.csv                         trace: time, every plant output, u1, u2 (open loop: open_loop.csv)
+  <run>.png                         x_b, phi, u1, u2 over time
+  overlay.png                       |x_b| and |phi| of every run, log scale
+
+FIGURES: peaks are of |.| over every communication point; RMS over the run from t = 0 (the
+paper's \"RMSE\": the reference is zero). Required power: peak over time of
+|u1 s_f'| + |u2 s_r'| with the suspension deflection rates s_f' = v_b - b1 phi_dot - v_f,
+s_r' = v_b + b2 phi_dot - v_r. 2 % settling: last time |x_b| > 2 % of its peak. Tyre lift-off:
+the tyre extends beyond its static compression. zeta: damping ratio of the closed-loop pole nearest
+47.9j (the controller's wheel_hop_damping; open loop: from the plant's A). End: max over the last
+second of |x_f| and |u1|.
 ";
 
-struct Options {
+pub struct Options {
     fmu_dir: PathBuf,
     out: PathBuf,
-    step: f64,
+    step: Option<f64>,
     end: f64,
+    record: f64,
+    controllers: Option<Vec<String>>,
+    open_loop: bool,
+    plots: bool,
+    jobs: usize,
     plant_parameters: Vec<(String, f64)>,
 }
 
 fn parse(args: &[String]) -> Result<Option<Options>, String> {
-    let mut options =
-        Options { fmu_dir: "fmu".into(), out: "results".into(), step: 1e-3, end: 10.0, plant_parameters: Vec::new() };
+    let mut options = Options {
+        fmu_dir: "fmu".into(),
+        out: "results".into(),
+        step: None,
+        end: 10.0,
+        record: 1e-3,
+        controllers: None,
+        open_loop: true,
+        plots: true,
+        jobs: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
+        plant_parameters: Vec::new(),
+    };
     let mut i = 0;
     while i < args.len() {
         let flag = args[i].as_str();
-        if flag == "-h" || flag == "--help" {
-            return Ok(None);
+        match flag {
+            "-h" | "--help" => return Ok(None),
+            "--no-open-loop" => {
+                options.open_loop = false;
+                i += 1;
+                continue;
+            }
+            "--no-plots" => {
+                options.plots = false;
+                i += 1;
+                continue;
+            }
+            _ => {}
         }
         let value = args.get(i + 1).ok_or_else(|| format!("{flag} needs a value (see --help)"))?;
-        let number = || value.parse::<f64>().map_err(|_| format!("{flag}: '{value}' is not a number"));
+        let number = || match value.parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            _ => Err(format!("{flag}: '{value}' is not a number")),
+        };
         match flag {
             "--fmu-dir" => options.fmu_dir = value.into(),
             "--out" => options.out = value.into(),
-            "--step" => options.step = number()?,
+            "--step" => options.step = Some(number()?),
             "--end" => options.end = number()?,
+            "--record" => options.record = number()?,
+            "--jobs" => {
+                options.jobs = value.parse().map_err(|_| format!("--jobs: '{value}' is not a whole number"))?;
+            }
+            "--controllers" => {
+                let names: Vec<String> =
+                    value.split(',').map(|s| s.trim().trim_end_matches(".fmu").to_string()).filter(|s| !s.is_empty()).collect();
+                options.controllers = Some(if names == ["none"] { Vec::new() } else { names });
+            }
             "--speed" => options.plant_parameters.push(("speed".into(), number()?)),
             "--bump-height" => options.plant_parameters.push(("bump_height".into(), number()?)),
             "--bump-length" => options.plant_parameters.push(("bump_length".into(), number()?)),
+            "--bump-time" => options.plant_parameters.push(("bump_time".into(), number()?)),
             _ => return Err(format!("unknown option {flag} (see --help)")),
         }
         i += 2;
     }
-    if !(options.step > 0.0 && options.end > options.step) {
-        return Err(format!("--step {} must be positive and below --end {}", options.step, options.end));
+    if let Some(step) = options.step {
+        if !(step > 0.0 && step < options.end) {
+            return Err(format!("--step {step} must be positive and below --end {}", options.end));
+        }
+    }
+    if options.end <= 0.0 {
+        return Err(format!("--end {} must be positive", options.end));
+    }
+    if options.record <= 0.0 {
+        return Err(format!("--record {} must be positive", options.record));
+    }
+    if options.jobs == 0 {
+        return Err("--jobs must be at least 1".into());
     }
     Ok(Some(options))
 }
@@ -73,67 +188,207 @@ fn plant_parameter(options: &Options, name: &str) -> f64 {
     }
 }
 
-fn run(options: &Options) -> Result<(), String> {
+/// Damping ratio of the open-loop pole nearest 47.9j, from the plant's A with the run's parameters.
+fn open_loop_wheel_hop_damping(options: &Options) -> Option<f64> {
+    let p = |name: &str| plant_parameter(options, name);
+    let parameters = HalfCarParameters {
+        m_b: p("m_b"),
+        i_pitch: p("I_pitch"),
+        b1: p("b1"),
+        b2: p("b2"),
+        k_sf: p("k_sf"),
+        c_sf: p("c_sf"),
+        k_sr: p("k_sr"),
+        c_sr: p("c_sr"),
+        m_wf: p("m_wf"),
+        m_wr: p("m_wr"),
+        k_tf: p("k_tf"),
+        k_tr: p("k_tr"),
+        c_tr: p("c_tr"),
+    };
+    let poles = eigenvalues(&parameters.matrices().system.a).ok()?;
+    nearest_pole(&poles, C64::new(0.0, WHEEL_HOP)).map(damping_ratio)
+}
+
+/// The controller FMUs to run: the ones asked for, else every .fmu in the folder but HalfCar.
+fn controllers(options: &Options) -> Result<Vec<String>, String> {
+    if let Some(names) = &options.controllers {
+        for name in names {
+            let path = options.fmu_dir.join(format!("{name}.fmu"));
+            if !path.is_file() {
+                return Err(format!("{} not found (--controllers takes names of .fmu files in {})", path.display(), options.fmu_dir.display()));
+            }
+        }
+        return Ok(names.clone());
+    }
+    let entries = std::fs::read_dir(&options.fmu_dir)
+        .map_err(|e| format!("{}: {e} (run `cargo build --release` to package the FMUs)", options.fmu_dir.display()))?;
+    let mut names: Vec<String> = entries
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "fmu"))
+        .filter_map(|p| p.file_stem().map(|s| s.to_string_lossy().into_owned()))
+        .filter(|n| n != "HalfCar" && !n.starts_with('.'))
+        .collect();
+    // The paper's order where known, then the rest alphabetically.
+    let rank = |n: &str| STEP_TABLE.iter().position(|(k, _)| *k == n).unwrap_or(STEP_TABLE.len());
+    names.sort_by(|a, b| rank(a).cmp(&rank(b)).then(a.cmp(b)));
+    Ok(names)
+}
+
+/// The communication step of a run and where it comes from.
+fn step_for(options: &Options, controller: Option<&str>) -> (f64, &'static str) {
+    if let Some(step) = options.step {
+        return (step, "--step");
+    }
+    match controller {
+        None => (OPEN_LOOP_STEP, "exact plant"),
+        Some(name) => match STEP_TABLE.iter().find(|(n, _)| *n == name) {
+            Some((_, step)) => (*step, "converged"),
+            None => (UNKNOWN_STEP, "default (unknown)"),
+        },
+    }
+}
+
+/// One run of the job list and what came of it.
+pub struct Outcome {
+    pub name: String,
+    pub controller: Option<String>,
+    pub step: f64,
+    pub step_source: &'static str,
+    pub wall_seconds: f64,
+    pub result: Result<Run, String>,
+}
+
+fn run_one(options: &Options, controller: Option<&str>) -> Outcome {
+    let (step, step_source) = step_for(options, controller);
+    let started = Instant::now();
+    let result = (|| {
+        let plant = LoadedFmu::load(&options.fmu_dir.join("HalfCar.fmu"))?;
+        let controller_fmu = match controller {
+            Some(name) => Some(LoadedFmu::load(&options.fmu_dir.join(format!("{name}.fmu")))?),
+            None => None,
+        };
+        let scenario = Scenario {
+            step,
+            end_time: options.end,
+            plant_parameters: options.plant_parameters.clone(),
+            record_every: ((options.record / step).round() as usize).max(1),
+        };
+        run_bump(&plant, controller_fmu.as_ref(), &scenario, |name| plant_parameter(options, name))
+    })();
+    Outcome {
+        name: controller.unwrap_or("open loop").to_string(),
+        controller: controller.map(str::to_string),
+        step,
+        step_source,
+        wall_seconds: started.elapsed().as_secs_f64(),
+        result,
+    }
+}
+
+fn write(path: &Path, text: &str) -> Result<(), String> {
+    std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+fn run(options: &Options) -> Result<bool, String> {
     std::fs::create_dir_all(&options.out).map_err(|e| format!("{}: {e}", options.out.display()))?;
-    let scenario = Scenario { step: options.step, end_time: options.end, plant_parameters: options.plant_parameters.clone() };
     let plant_path = options.fmu_dir.join("HalfCar.fmu");
-    let plant = LoadedFmu::load(&plant_path)?;
+    if !plant_path.is_file() {
+        return Err(format!("{} not found: run `cargo build --release` (it packages the FMUs)", plant_path.display()));
+    }
+    let mut jobs: Vec<Option<String>> = Vec::new();
+    if options.open_loop {
+        jobs.push(None);
+    }
+    jobs.extend(controllers(options)?.into_iter().map(Some));
+    if jobs.is_empty() {
+        return Err("nothing to run".into());
+    }
     println!(
-        "bump: H = {} m, L = {} m, v = {:.3} m/s ({:.1} km/h), front wheel at t = {} s; step {} s, end {} s",
+        "bump: H = {} m, L = {} m, v = {:.4} m/s ({:.1} km/h), front wheel at t = {} s, rear {:.4} s later; end {} s",
         plant_parameter(options, "bump_height"),
         plant_parameter(options, "bump_length"),
         plant_parameter(options, "speed"),
         plant_parameter(options, "speed") * 3.6,
         plant_parameter(options, "bump_time"),
-        options.step,
+        (plant_parameter(options, "b1") + plant_parameter(options, "b2")) / plant_parameter(options, "speed"),
         options.end
     );
-    let started = Instant::now();
-    let trace = co_simulate(&plant, None, &scenario)?;
-    let elapsed = started.elapsed();
-    let summary = Summary::of(&trace, |name| plant_parameter(options, name))?;
-    let csv = options.out.join("open_loop.csv");
-    std::fs::write(&csv, trace.to_csv()).map_err(|e| format!("{}: {e}", csv.display()))?;
+    println!("{} runs on {} thread(s):", jobs.len(), options.jobs.min(jobs.len()));
 
-    println!("\nopen loop ({} communication steps in {:.1} ms, trace in {})", trace.time.len() - 1, elapsed.as_secs_f64() * 1e3, csv.display());
-    println!("  peak |x_b|                  {:.4} mm at t = {:.3} s", summary.peak_x_b * 1e3, summary.peak_x_b_time);
-    println!("  peak |phi|                  {:.4} mrad at t = {:.3} s", summary.peak_phi * 1e3, summary.peak_phi_time);
-    println!("  RMS x_b, phi (0..end)       {:.4} mm, {:.4} mrad", summary.rms_x_b * 1e3, summary.rms_phi * 1e3);
-    println!("  2% settling of x_b          t = {:.3} s", summary.settling_time);
+    // Longest runs first, so that the threads finish together.
+    let mut order: Vec<usize> = (0..jobs.len()).collect();
+    order.sort_by(|a, b| step_for(options, jobs[*a].as_deref()).0.total_cmp(&step_for(options, jobs[*b].as_deref()).0));
+    let started = Instant::now();
+    let next = AtomicUsize::new(0);
+    let finished = AtomicUsize::new(0);
+    let outcomes: Mutex<Vec<Option<Outcome>>> = Mutex::new((0..jobs.len()).map(|_| None).collect());
+    std::thread::scope(|scope| {
+        for _ in 0..options.jobs.min(jobs.len()) {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(&job) = order.get(i) else { break };
+                let outcome = run_one(options, jobs[job].as_deref());
+                let done = finished.fetch_add(1, Ordering::Relaxed) + 1;
+                println!("  [{done}/{}] {}", jobs.len(), report::progress_line(&outcome));
+                outcomes.lock().unwrap_or_else(|e| e.into_inner())[job] = Some(outcome);
+            });
+        }
+    });
+    let total = started.elapsed().as_secs_f64();
+    let outcomes: Vec<Outcome> =
+        outcomes.into_inner().unwrap_or_else(|e| e.into_inner()).into_iter().flatten().collect();
+
+    let open_loop_zeta = open_loop_wheel_hop_damping(options);
+    let rows = report::rows(&outcomes, open_loop_zeta);
+    println!("\nall runs in {total:.1} s\n");
+    print!("{}", report::text_tables(&rows));
+    write(&options.out.join("table.csv"), &report::csv(&rows))?;
+    write(&options.out.join("table.json"), &report::json(&rows, options, total))?;
+    write(&options.out.join("table.md"), &report::markdown(&rows))?;
+    for outcome in &outcomes {
+        if let Ok(run) = &outcome.result {
+            write(&options.out.join(format!("{}.csv", report::file_stem(&outcome.name))), &run.trace.to_csv())?;
+        }
+    }
+    if options.plots {
+        plots::write_all(&outcomes, &options.out, plant_parameter(options, "bump_time"))?;
+    }
     println!(
-        "  peak suspension travel      front {:.2} mm, rear {:.2} mm",
-        summary.peak_suspension_travel_front * 1e3,
-        summary.peak_suspension_travel_rear * 1e3
+        "\nwritten to {}/: table.csv, table.json, table.md, one trace <run>.csv{} per run",
+        options.out.display(),
+        if options.plots { " and <run>.png, overlay.png" } else { "" }
     );
-    println!(
-        "  peak tyre extension         front {:.2} mm (static {:.2} mm{}), rear {:.2} mm (static {:.2} mm{})",
-        summary.peak_tyre_extension_front * 1e3,
-        summary.static_tyre_deflection_front * 1e3,
-        if summary.front_tyre_lifts_off() { ": LIFTS OFF" } else { "" },
-        summary.peak_tyre_extension_rear * 1e3,
-        summary.static_tyre_deflection_rear * 1e3,
-        if summary.rear_tyre_lifts_off() { ": LIFTS OFF" } else { "" }
-    );
-    println!("  body acceleration           peak {:.3} m/s^2, RMS {:.4} m/s^2", summary.peak_a_b, summary.rms_a_b);
-    println!(
-        "\nThe paper (Fig. 3) says the uncontrolled body moves \"approximately 7 cm\" over this bump; the\n\
-         model it prints gives {:.2} mm, about {:.0} times less (see README).",
-        summary.peak_x_b * 1e3,
-        0.07 / summary.peak_x_b
-    );
-    Ok(())
+    if let Some(open) = rows.iter().find(|r| r.controller.is_none()) {
+        println!(
+            "The paper (Fig. 3) says the uncontrolled body moves \"approximately 7 cm\" over this bump; the model\n\
+             it prints gives {:.3} mm, about {:.0} times less (docs/REPRODUCTION.md).",
+            open.summary.peak_x_b * 1e3,
+            0.07 / open.summary.peak_x_b
+        );
+    }
+    let failed: Vec<&Outcome> = outcomes.iter().filter(|o| o.result.is_err()).collect();
+    for outcome in &failed {
+        if let Err(e) = &outcome.result {
+            eprintln!("halfcar: {}: {e}", outcome.name);
+        }
+    }
+    Ok(failed.is_empty())
 }
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match parse(&args) {
         Ok(None) => print!("{HELP}"),
-        Ok(Some(options)) => {
-            if let Err(e) = run(&options) {
+        Ok(Some(options)) => match run(&options) {
+            Ok(true) => {}
+            Ok(false) => std::process::exit(1),
+            Err(e) => {
                 eprintln!("halfcar: {e}");
                 std::process::exit(1);
             }
-        }
+        },
         Err(e) => {
             eprintln!("halfcar: {e}");
             std::process::exit(2);

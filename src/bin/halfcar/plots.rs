@@ -1,0 +1,207 @@
+//! PNG plots of the main job, drawn with plotters' bitmap backend. Text uses DejaVu Sans embedded
+//! from the `dejavu` crate (plotters' ab_glyph feature), so no system font is needed.
+
+use super::report::file_stem;
+use super::Outcome;
+use halfcar_fmu::master::Trace;
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+use std::path::Path;
+use std::sync::Once;
+
+const FONT: &str = "sans-serif";
+const WIDTH: u32 = 1800;
+const HEIGHT: u32 = 1300;
+
+fn register_font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // The bytes are a valid TrueType font shipped by the crate; a failure would show as
+        // missing text, never as a panic here.
+        let _ = plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular());
+        let _ = plotters::style::register_font(FONT, FontStyle::Bold, dejavu::sans::bold());
+    });
+}
+
+fn err(e: impl std::fmt::Display) -> String {
+    format!("plot: {e}")
+}
+
+/// A scale and its prefix such that the largest |value| reads between 1 and 1000.
+fn prefix_for(peak: f64) -> (f64, &'static str) {
+    let prefixes = [(1e3, "k"), (1.0, ""), (1e-3, "m"), (1e-6, "µ"), (1e-9, "n"), (1e-12, "p")];
+    for (scale, prefix) in prefixes {
+        if peak >= scale {
+            return (scale, prefix);
+        }
+    }
+    (1e-15, "f")
+}
+
+const COLORS: [RGBColor; 8] = [
+    RGBColor(0, 0, 0),
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+];
+
+pub fn write_all(outcomes: &[Outcome], out: &Path, bump_time: f64) -> Result<(), String> {
+    register_font();
+    let runs: Vec<(&str, &Trace)> =
+        outcomes.iter().filter_map(|o| o.result.as_ref().ok().map(|r| (o.name.as_str(), &r.trace))).collect();
+    for (name, trace) in &runs {
+        per_run(name, trace, &out.join(format!("{}.png", file_stem(name))), bump_time)?;
+    }
+    overlay(&runs, &out.join("overlay.png"), bump_time)
+}
+
+/// A tick label without trailing zeros: 500, -2.5, 0.04.
+fn tick(v: f64) -> String {
+    let text = format!("{:.3}", v);
+    let text = text.trim_end_matches('0').trim_end_matches('.');
+    if text == "-0" { "0".into() } else { text.to_string() }
+}
+
+/// One signal in one panel over [t0, t1], with its axis in a readable SI prefix.
+fn panel(
+    area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    trace: &Trace,
+    signal: &str,
+    label: &str,
+    unit: &str,
+    (t0, t1): (f64, f64),
+    color: RGBColor,
+) -> Result<(), String> {
+    let values = trace.column(signal).ok_or_else(|| format!("plot: the trace has no {signal}"))?;
+    let points: Vec<(f64, f64)> =
+        trace.time.iter().zip(&values).filter(|(t, _)| **t >= t0 && **t <= t1).map(|(t, v)| (*t, *v)).collect();
+    let peak = points.iter().fold(0.0f64, |m, (_, v)| m.max(v.abs()));
+    let (scale, prefix) = if peak > 0.0 { prefix_for(peak) } else { (1.0, "") };
+    let (lo, hi) = points.iter().fold((0.0f64, 0.0f64), |(lo, hi), (_, v)| (lo.min(v / scale), hi.max(v / scale)));
+    let pad = ((hi - lo) * 0.08).max(1e-9);
+    let (lo, hi) = if hi - lo > 0.0 { (lo - pad, hi + pad) } else { (-1.0, 1.0) };
+    let mut chart = ChartBuilder::on(area)
+        .margin(12)
+        .x_label_area_size(60)
+        .y_label_area_size(95)
+        .build_cartesian_2d(t0..t1, lo..hi)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc(format!("{label} ({prefix}{unit})"))
+        .x_labels(8)
+        .y_labels(6)
+        .y_label_formatter(&|v| tick(*v))
+        .label_style((FONT, 20))
+        .axis_desc_style((FONT, 22))
+        .light_line_style(WHITE)
+        .bold_line_style(RGBColor(225, 225, 225))
+        .draw()
+        .map_err(err)?;
+    chart.draw_series(LineSeries::new(points.iter().map(|(t, v)| (*t, v / scale)), color.stroke_width(2))).map_err(err)?;
+    Ok(())
+}
+
+/// x_b, phi, u1, u2 of one run: the whole run on the left, the bump close up on the right.
+fn per_run(name: &str, trace: &Trace, path: &Path, bump_time: f64) -> Result<(), String> {
+    let root = BitMapBackend::new(path, (WIDTH, HEIGHT)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let (title, body) = root.split_vertically(60);
+    let end = trace.time.last().copied().unwrap_or(1.0);
+    let zoom = ((bump_time - 0.05).max(0.0), (bump_time + 0.6).min(end));
+    title
+        .draw_text(
+            &format!("{name}: bump response (left: 0 to {end} s; right: close-up {:.2} to {:.2} s)", zoom.0, zoom.1),
+            &TextStyle::from((FONT, 30).into_font()).color(&BLACK),
+            (20, 15),
+        )
+        .map_err(err)?;
+    let areas = body.split_evenly((4, 2));
+    let signals = [("x_b", "x_b", "m"), ("phi", "φ", "rad"), ("u1", "u1", "N"), ("u2", "u2", "N")];
+    for (row, (signal, label, unit)) in signals.iter().enumerate() {
+        let color = COLORS[1 + row % 4];
+        panel(&areas[2 * row], trace, signal, label, unit, (0.0, end), color)?;
+        if zoom.1 > zoom.0 {
+            panel(&areas[2 * row + 1], trace, signal, label, unit, zoom, color)?;
+        }
+    }
+    root.present().map_err(err)
+}
+
+/// |x_b| and |phi| of every run on a log scale: the orders of magnitude between the designs.
+fn overlay(runs: &[(&str, &Trace)], path: &Path, bump_time: f64) -> Result<(), String> {
+    let root = BitMapBackend::new(path, (WIDTH, HEIGHT)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let (title, body) = root.split_vertically(60);
+    title
+        .draw_text(
+            "All runs: |x_b| and |φ| on a log scale (values below the axis floor drawn at the floor)",
+            &TextStyle::from((FONT, 30).into_font()).color(&BLACK),
+            (20, 15),
+        )
+        .map_err(err)?;
+    let end = runs.iter().filter_map(|(_, t)| t.time.last().copied()).fold(0.0, f64::max);
+    let t0 = (bump_time - 0.2).max(0.0).min(end);
+    let t_range = if end > t0 { (t0, end) } else { (0.0, end.max(1e-3)) };
+    let (plots, legend) = body.split_horizontally(WIDTH - 400);
+    let (top, bottom) = plots.split_vertically((HEIGHT - 60) / 2);
+    let style = TextStyle::from((FONT, 22).into_font()).color(&BLACK);
+    legend.draw_text("runs", &TextStyle::from((FONT, 24).into_font().style(FontStyle::Bold)).color(&BLACK), (20, 40)).map_err(err)?;
+    for (i, (name, _)) in runs.iter().enumerate() {
+        let y = 80 + 36 * i as i32;
+        let color = COLORS[i % COLORS.len()];
+        legend.draw(&PathElement::new(vec![(20, y + 11), (70, y + 11)], color.stroke_width(5))).map_err(err)?;
+        legend.draw_text(name, &style, (82, y)).map_err(err)?;
+    }
+    for (area, signal, label, unit) in [(&top, "x_b", "|x_b|", "m"), (&bottom, "phi", "|φ|", "rad")] {
+        let series: Vec<(&str, Vec<(f64, f64)>)> = runs
+            .iter()
+            .filter_map(|(name, trace)| {
+                let values = trace.column(signal)?;
+                Some((
+                    *name,
+                    trace
+                        .time
+                        .iter()
+                        .zip(values)
+                        .filter(|(t, _)| **t >= t_range.0 && **t <= t_range.1)
+                        .map(|(t, v)| (*t, v.abs()))
+                        .collect(),
+                ))
+            })
+            .collect();
+        let peak = series.iter().flat_map(|(_, p)| p.iter().map(|(_, v)| *v)).fold(0.0f64, f64::max);
+        let hi = if peak > 0.0 { 10f64.powf(peak.log10().ceil() + 0.3) } else { 1.0 };
+        // Ten decades below the largest peak: the state-feedback design sits there.
+        let floor = hi * 1e-10;
+        let mut chart = ChartBuilder::on(area)
+            .margin(14)
+            .x_label_area_size(60)
+            .y_label_area_size(100)
+            .build_cartesian_2d(t_range.0..t_range.1, (floor..hi).log_scale())
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("t (s)")
+            .y_desc(format!("{label} ({unit})"))
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .label_style((FONT, 20))
+            .axis_desc_style((FONT, 22))
+            .light_line_style(WHITE)
+            .bold_line_style(RGBColor(225, 225, 225))
+            .draw()
+            .map_err(err)?;
+        for (i, (_, points)) in series.iter().enumerate() {
+            let color = COLORS[i % COLORS.len()];
+            chart
+                .draw_series(LineSeries::new(points.iter().map(|(t, v)| (*t, v.max(floor))), color.stroke_width(2)))
+                .map_err(err)?;
+        }
+    }
+    root.present().map_err(err)
+}
