@@ -57,12 +57,16 @@ def load(model_identifier: str) -> LoadedFmu:
     return _CACHE[model_identifier]
 
 
-def closed_loop(controller_id: str, h: float, t_end: float = 10.0, every: int = 1,
-                plant_params: dict | None = None, controller_params: dict | None = None):
-    """Runs the bump with HalfCar and the controller; returns (time, {name: samples}).
+def closed_loop(controller_id: str | None, h: float, t_end: float = 10.0, every: int = 1,
+                plant_params: dict | None = None, controller_params: dict | None = None,
+                recorded: tuple[str, ...] = RECORDED):
+    """Runs the bump with HalfCar and the controller (None: the plant alone); returns
+    (time, {name: samples}) of the plant variables `recorded` (the first one must be x_b).
 
     Samples are taken every `every` steps. A run that blows up (non-finite or > 1e6 m) stops early
     and returns what it has, with 'diverged' = True."""
+    if controller_id is None:
+        return _open_loop(h, t_end, every, plant_params, recorded)
     plant_fmu, ctrl_fmu = load("HalfCar"), load(controller_id)
     pvr, cvr = plant_fmu.vr, ctrl_fmu.vr
     plant, ctrl = plant_fmu.slave("plant"), ctrl_fmu.slave(controller_id)
@@ -87,10 +91,10 @@ def closed_loop(controller_id: str, h: float, t_end: float = 10.0, every: int = 
 
         y_refs, c_in = refs(pvr, links), refs(cvr, links)
         c_out, p_in = refs(cvr, forces), refs(pvr, forces)
-        rec = refs(pvr, RECORDED)
+        rec = refs(pvr, recorded)
         y = (fmi2Real * len(links))()
         u = (fmi2Real * 2)()
-        r = (fmi2Real * len(RECORDED))()
+        r = (fmi2Real * len(recorded))()
         pc, cc = plant.component, ctrl.component
         n = int(round(t_end / h))
         times, rows = [], []
@@ -102,7 +106,7 @@ def closed_loop(controller_id: str, h: float, t_end: float = 10.0, every: int = 
             ctrl.fmi2GetReal(cc, c_out, 2, u)
             plant.fmi2SetReal(pc, p_in, 2, u)
             if k % every == 0 or k == n:
-                plant.fmi2GetReal(pc, rec, len(RECORDED), r)
+                plant.fmi2GetReal(pc, rec, len(recorded), r)
                 row = list(r)
                 times.append(t)
                 rows.append(row)
@@ -113,9 +117,44 @@ def closed_loop(controller_id: str, h: float, t_end: float = 10.0, every: int = 
                 break
             plant.fmi2DoStep(pc, t, h, fmi2True)
             ctrl.fmi2DoStep(cc, t, h, fmi2True)
-        data = {name: np.array([r[i] for r in rows]) for i, name in enumerate(RECORDED)}
+        data = {name: np.array([r[i] for r in rows]) for i, name in enumerate(recorded)}
         data["diverged"] = diverged
         return np.array(times), data
     finally:
         for s in (plant, ctrl):
             s.freeInstance()
+
+
+def _open_loop(h: float, t_end: float, every: int, plant_params: dict | None, recorded: tuple[str, ...]):
+    """The plant alone over the bump, sampled like closed_loop."""
+    plant_fmu = load("HalfCar")
+    pvr = plant_fmu.vr
+    plant = plant_fmu.slave("plant")
+    try:
+        plant.setupExperiment(startTime=0.0)
+        for name, value in (plant_params or {}).items():
+            if isinstance(value, bool):
+                plant.setBoolean([pvr[name]], [value])
+            else:
+                plant.setReal([pvr[name]], [float(value)])
+        plant.enterInitializationMode()
+        plant.exitInitializationMode()
+        rec = (fmi2ValueReference * len(recorded))(*[pvr[n] for n in recorded])
+        r = (fmi2Real * len(recorded))()
+        pc = plant.component
+        n = int(round(t_end / h))
+        times, rows = [], []
+        for k in range(n + 1):
+            t = k * h
+            if k % every == 0 or k == n:
+                plant.fmi2GetReal(pc, rec, len(recorded), r)
+                times.append(t)
+                rows.append(list(r))
+            if k == n:
+                break
+            plant.fmi2DoStep(pc, t, h, fmi2True)
+        data = {name: np.array([r[i] for r in rows]) for i, name in enumerate(recorded)}
+        data["diverged"] = False
+        return np.array(times), data
+    finally:
+        plant.freeInstance()
