@@ -21,6 +21,39 @@ use fmu::{LoadedFmu, Slave};
 /// Gravity for the static tyre deflections, m/s^2.
 const GRAVITY: f64 = 9.81;
 
+/// Communication step per controller, s: the step at which the co-simulated loop reproduces the
+/// continuous reference within 1 % in x_b, phi, u1, u2 (CONVERGED_STEP of
+/// tests/python/test_controllers.py, asserted there; tests/python/test_main_job.py checks that the
+/// main job uses them). USABLE_STEP there (the largest step within 5 %) is 5 times larger for the
+/// PI designs and 4 to 8 times larger for the others. At these steps the whole default run of the
+/// main job takes about 20 s on 2 cores (README, benchmark).
+pub const STEP_TABLE: &[(&str, f64)] = &[
+    ("CentralizedPI", 1e-4),
+    ("DecentralizedPIInverse", 1e-4),
+    ("DecentralizedPIStateFeedback", 2.5e-6),
+    ("DecentralizedPID", 2.5e-6),
+    ("SequentialPID", 2.5e-6),
+];
+
+/// Step of a controller that is not in the table: small enough for loops crossing over near
+/// 1e4 rad/s (h w_c = 0.1), and 1e6 steps over the 10 s run.
+pub const UNKNOWN_STEP: f64 = 1e-5;
+
+/// Step of the open loop: the plant's doStep is exact for any step (the bump is integrated
+/// exactly, split where a wheel gets on or off it), so the step only sets the sampling.
+pub const OPEN_LOOP_STEP: f64 = 1e-3;
+
+/// The default communication step of a run (controller None: the open loop) and where it comes from.
+pub fn default_step(controller: Option<&str>) -> (f64, &'static str) {
+    match controller {
+        None => (OPEN_LOOP_STEP, "exact plant"),
+        Some(name) => match STEP_TABLE.iter().find(|(n, _)| *n == name) {
+            Some((_, step)) => (*step, "converged"),
+            None => (UNKNOWN_STEP, "default (unknown)"),
+        },
+    }
+}
+
 /// The bump run: plant parameters to override, communication step, end time.
 #[derive(Clone, Debug)]
 pub struct Scenario {
@@ -177,6 +210,11 @@ pub fn run_bump(
     let mut u = vec![0.0; wiring.controller_outputs.len()];
     let (u1, u2) = (plant.references(&["u1"])?[0], plant.references(&["u2"])?[0]);
     let mut row = vec![0.0; trace.names.len()];
+    let input_references: Vec<u32> = wiring.controller_inputs.iter().map(|(_, r)| *r).collect();
+    let mut input_values = vec![0.0; input_references.len()];
+    accumulator.abs_x_b.reserve(steps + 1);
+    trace.time.reserve(steps / every + 2);
+    trace.rows.reserve(steps / every + 2);
     let mut diverged_at = None;
     let mut done = 0;
     for k in 0..=steps {
@@ -187,9 +225,10 @@ pub fn run_bump(
                 diverged_at = Some(time);
                 break;
             }
-            let (references, values): (Vec<u32>, Vec<f64>) =
-                wiring.controller_inputs.iter().map(|(i, r)| (*r, y[*i])).unzip();
-            controller.set(&references, &values)?;
+            for (value, (i, _)) in input_values.iter_mut().zip(&wiring.controller_inputs) {
+                *value = y[*i];
+            }
+            controller.set(&input_references, &input_values)?;
             controller.get(&wiring.controller_outputs, &mut u)?;
             if u.iter().any(|v| !v.is_finite()) {
                 diverged_at = Some(time);

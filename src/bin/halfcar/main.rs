@@ -12,31 +12,11 @@ use halfcar_fmu::fmi2::variables::StartValue;
 use halfcar_fmu::generated::halfcar::VARIABLES as PLANT_VARIABLES;
 use halfcar_fmu::halfcar::parameters::HalfCarParameters;
 use halfcar_fmu::master::fmu::LoadedFmu;
-use halfcar_fmu::master::{run_bump, Run, Scenario};
+use halfcar_fmu::master::{default_step, run_bump, Run, Scenario, STEP_TABLE};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
-
-/// Communication step per controller, s: the step at which the co-simulated loop reproduces the
-/// continuous reference within 1 % in x_b, phi, u1, u2 (CONVERGED_STEP of
-/// tests/python/test_controllers.py, asserted there). USABLE_STEP there (the largest step within
-/// 5 %) is 5 times larger for the PI designs and 4-8 times larger for the others.
-const STEP_TABLE: &[(&str, f64)] = &[
-    ("CentralizedPI", 1e-4),
-    ("DecentralizedPIInverse", 1e-4),
-    ("DecentralizedPIStateFeedback", 2.5e-6),
-    ("DecentralizedPID", 2.5e-6),
-    ("SequentialPID", 2.5e-6),
-];
-
-/// Step of a controller that is not in the table: small enough for loops crossing over near
-/// 1e4 rad/s (h w_c = 0.1), and 1e6 steps over the 10 s run.
-const UNKNOWN_STEP: f64 = 1e-5;
-
-/// Step of the open loop: the plant's doStep is exact for any step (the bump is integrated
-/// exactly, split where a wheel gets on or off it), so the step only sets the sampling.
-const OPEN_LOOP_STEP: f64 = 1e-3;
 
 const HELP: &str = "\
 halfcar: co-simulate the HalfCar FMU over the paper's road bump, open loop and in closed loop
@@ -241,13 +221,7 @@ fn step_for(options: &Options, controller: Option<&str>) -> (f64, &'static str) 
     if let Some(step) = options.step {
         return (step, "--step");
     }
-    match controller {
-        None => (OPEN_LOOP_STEP, "exact plant"),
-        Some(name) => match STEP_TABLE.iter().find(|(n, _)| *n == name) {
-            Some((_, step)) => (*step, "converged"),
-            None => (UNKNOWN_STEP, "default (unknown)"),
-        },
-    }
+    default_step(controller)
 }
 
 /// One run of the job list and what came of it.
