@@ -21,18 +21,19 @@ use fmu::{LoadedFmu, Slave};
 /// Gravity for the static tyre deflections, m/s^2.
 const GRAVITY: f64 = 9.81;
 
-/// Communication step per controller, s: the step at which the co-simulated loop reproduces the
-/// continuous reference within 1 % in x_b, phi, u1, u2 (CONVERGED_STEP of
-/// tests/python/test_controllers.py, asserted there; tests/python/test_main_job.py checks that the
-/// main job uses them). USABLE_STEP there (the largest step within 5 %) is 5 times larger for the
-/// PI designs and 4 to 8 times larger for the others. At these steps the whole default run of the
-/// main job takes about 20 s on 2 cores (README, benchmark).
+/// Communication step per controller, s. The PI designs run at their converged step (the loop
+/// reproduces the continuous reference within 1 % in x_b, phi, u1, u2: CONVERGED_STEP of
+/// tests/python/test_controllers.py, asserted there). The three high-gain designs converge at
+/// 2.5e-6 s, which makes 4e6 steps per run and a default run of about 55 s on 2 shared cores; they
+/// run at 5e-6 s, between that and their largest usable step (USABLE_STEP, within 5 %: 1e-5 or
+/// 2e-5 s), where the peaks of x_b, phi, u1, u2 are within 0.7 % and the traces within 2 % of the
+/// reference (README). tests/python/test_main_job.py checks that each step lies between the two.
 pub const STEP_TABLE: &[(&str, f64)] = &[
     ("CentralizedPI", 1e-4),
     ("DecentralizedPIInverse", 1e-4),
-    ("DecentralizedPIStateFeedback", 2.5e-6),
-    ("DecentralizedPID", 2.5e-6),
-    ("SequentialPID", 2.5e-6),
+    ("DecentralizedPIStateFeedback", 5e-6),
+    ("DecentralizedPID", 5e-6),
+    ("SequentialPID", 5e-6),
 ];
 
 /// Step of a controller that is not in the table: small enough for loops crossing over near
@@ -48,7 +49,7 @@ pub fn default_step(controller: Option<&str>) -> (f64, &'static str) {
     match controller {
         None => (OPEN_LOOP_STEP, "exact plant"),
         Some(name) => match STEP_TABLE.iter().find(|(n, _)| *n == name) {
-            Some((_, step)) => (*step, "converged"),
+            Some((_, step)) => (*step, "table"),
             None => (UNKNOWN_STEP, "default (unknown)"),
         },
     }

@@ -8,8 +8,8 @@ recomputed here from the fmpy samples, by the definitions of `halfcar --help`, a
 within 1e-9 relative.
 
 Short horizon: the bump is moved to t = 0.1 s (--bump-time) and the run ends at 0.5 s, past the
-rear wheel's bump (0.279 s); each loop runs at the binary's default step for it (2.5e-6 s for the
-PID and state-feedback loops: 2e5 steps).
+rear wheel's bump (0.279 s); each loop runs at the binary's default step for it (5e-6 s for the
+PID and state-feedback loops: 1e5 steps).
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import pytest
 
 from conftest import REPO
 from cosim import closed_loop, load
-from test_controllers import CONTROLLERS, CONVERGED_STEP
+from test_controllers import CONTROLLERS, CONVERGED_STEP, USABLE_STEP
 
 BINARY = REPO / "target" / "release" / "halfcar"
 BUMP_TIME = 0.1
@@ -131,11 +131,11 @@ def test_main_job_runs_the_open_loop_and_every_controller_fmu(main_job):
     assert r"peak \|x_b\|" in (out / "table.md").read_text()
 
 
-def test_default_steps_are_the_converged_steps_of_the_controller_tests(main_job):
+def test_default_steps_lie_between_the_converged_and_the_usable_steps_of_the_controller_tests(main_job):
     _, _, table = main_job
     steps = {r["run"]: r["step"] for r in table["runs"]}
     for name in CONTROLLERS:
-        assert steps[name] == CONVERGED_STEP[name], name
+        assert CONVERGED_STEP[name] <= steps[name] <= USABLE_STEP[name], name
 
 
 @pytest.mark.parametrize("run", ["open loop"] + CONTROLLERS)
@@ -165,7 +165,7 @@ def test_main_job_table_matches_the_fmpy_cosimulation(main_job, run):
 def test_help_explains_every_option():
     text = run_binary("--help").stdout
     for option in ("--controllers", "--step", "--end", "--speed", "--bump-height", "--bump-length", "--bump-time",
-                   "--out", "--record", "--jobs", "--no-plots", "--fmu-dir", "CONVERGED_STEP", "power"):
+                   "--out", "--record", "--jobs", "--no-plots", "--fmu-dir", "DEFAULT COMMUNICATION STEPS", "power"):
         assert option in text, option
 
 

@@ -44,15 +44,19 @@ OPTIONS:
   --fmu-dir DIR        where the packaged FMUs are (default: fmu)
   -h, --help           this text
 
-DEFAULT COMMUNICATION STEPS (the loop is within 1 % of the continuous-time reference in x_b, phi,
-u1, u2 at these steps; tests/python/test_controllers.py, CONVERGED_STEP):
-  open loop                      1e-3 s  (the plant's step is exact: any step gives the same trace)
-  CentralizedPI                  1e-4 s  (largest step within 5 %: 5e-4 s)
-  DecentralizedPIInverse         1e-4 s  (5e-4 s)
-  DecentralizedPIStateFeedback   2.5e-6 s (2e-5 s)
-  DecentralizedPID               2.5e-6 s (1e-5 s)
-  SequentialPID                  2.5e-6 s (1e-5 s)
-  any other controller           1e-5 s  (unknown: pick yours with --step)
+DEFAULT COMMUNICATION STEPS, and how far the loop is from the continuous-time reference there
+(tests/reference/controllers/; largest error over x_b, phi, u1, u2 of the peak and of the trace,
+relative to the reference peak):
+  open loop                      1e-3 s    exact: the plant's step is exact for any step
+  CentralizedPI                  1e-4 s    peaks 0.03 %, traces 0.6 %  (converged step)
+  DecentralizedPIInverse         1e-4 s    peaks 0.2 %,  traces 0.5 %  (converged step)
+  DecentralizedPIStateFeedback   5e-6 s    u1, u2: peaks 0.4 %, traces 1.2 %; x_b and phi are zero in
+                                           continuous time: what is left (261 nm) is sampling error
+  DecentralizedPID               5e-6 s    peaks 0.5 %,  traces 1.8 %
+  SequentialPID                  5e-6 s    peaks 0.6 %,  traces 1.8 %
+  any other controller           1e-5 s    unknown: check yours with --step
+The three 5e-6 s loops converge to 1 % at 2.5e-6 s (--step 2.5e-6, twice the time); the largest
+steps within 5 % are 5e-4 s (the two PI designs), 2e-5 s (state feedback) and 1e-5 s (the PIDs).
 The sampling error of this master (zero-order hold both ways) is first order in the step.
 
 OUTPUT (in --out):
