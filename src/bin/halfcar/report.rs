@@ -115,7 +115,12 @@ fn tyre_text(extension: f64, static_deflection: f64) -> String {
 }
 
 fn zeta_text(row: &Row) -> String {
-    row.zeta.map(|z| format!("{z:.4}")).unwrap_or_else(|| "-".into())
+    match row.zeta {
+        // A pole pair on the imaginary axis (to rounding): the cancelled transmission zero.
+        Some(z) if z.abs() < 1e-9 => "0 (on axis)".into(),
+        Some(z) => format!("{z:.4}"),
+        None => "-".into(),
+    }
 }
 
 fn name_text(row: &Row) -> String {
