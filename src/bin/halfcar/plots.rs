@@ -53,8 +53,11 @@ pub fn write_all(outcomes: &[Outcome], out: &Path, bump_time: f64) -> Result<(),
     register_font();
     let runs: Vec<(&str, &Trace)> =
         outcomes.iter().filter_map(|o| o.result.as_ref().ok().map(|r| (o.name.as_str(), &r.trace))).collect();
-    for (name, trace) in &runs {
-        per_run(name, trace, &out.join(format!("{}.png", file_stem(name))), bump_time)?;
+    for outcome in outcomes {
+        if let Ok(run) = &outcome.result {
+            let title = format!("{} (step {:e} s)", outcome.name, outcome.step);
+            per_run(&title, &run.trace, &out.join(format!("{}.png", file_stem(&outcome.name))), bump_time)?;
+        }
     }
     overlay(&runs, &out.join("overlay.png"), bump_time)
 }
@@ -133,6 +136,28 @@ fn per_run(name: &str, trace: &Trace, path: &Path, bump_time: f64) -> Result<(),
     root.present().map_err(err)
 }
 
+/// The overlay's window: longer than the wheel-hop period (0.13 s), so that the 7.6 Hz ringing of
+/// the high-gain designs reads as a band's upper edge instead of a comb of dips to zero.
+const ENVELOPE_WINDOW: f64 = 0.15;
+
+/// max |v| over the trailing window [t - w, t] at every sample time within `range` (trailing, so
+/// that nothing shows before the bump).
+fn envelope(time: &[f64], values: &[f64], window: f64, range: (f64, f64)) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    let (mut lo, mut hi) = (0, 0);
+    for (i, t) in time.iter().enumerate() {
+        while lo < time.len() && time[lo] < t - window {
+            lo += 1;
+        }
+        hi = hi.max(i + 1);
+        if *t >= range.0 && *t <= range.1 {
+            let peak = values[lo.min(i)..hi.max(i + 1)].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            out.push((*t, peak));
+        }
+    }
+    out
+}
+
 /// |x_b| and |phi| of every run on a log scale: the orders of magnitude between the designs.
 fn overlay(runs: &[(&str, &Trace)], path: &Path, bump_time: f64) -> Result<(), String> {
     let root = BitMapBackend::new(path, (WIDTH, HEIGHT)).into_drawing_area();
@@ -140,7 +165,7 @@ fn overlay(runs: &[(&str, &Trace)], path: &Path, bump_time: f64) -> Result<(), S
     let (title, body) = root.split_vertically(60);
     title
         .draw_text(
-            "All runs: |x_b| and |φ| on a log scale (values below the axis floor drawn at the floor)",
+            "All runs: envelope of |x_b| and |φ| (max over the last 0.15 s), log scale",
             &TextStyle::from((FONT, 30).into_font()).color(&BLACK),
             (20, 15),
         )
@@ -163,22 +188,19 @@ fn overlay(runs: &[(&str, &Trace)], path: &Path, bump_time: f64) -> Result<(), S
             .iter()
             .filter_map(|(name, trace)| {
                 let values = trace.column(signal)?;
-                Some((
-                    *name,
-                    trace
-                        .time
-                        .iter()
-                        .zip(values)
-                        .filter(|(t, _)| **t >= t_range.0 && **t <= t_range.1)
-                        .map(|(t, v)| (*t, v.abs()))
-                        .collect(),
-                ))
+                Some((*name, envelope(&trace.time, &values, ENVELOPE_WINDOW, t_range)))
             })
             .collect();
         let peak = series.iter().flat_map(|(_, p)| p.iter().map(|(_, v)| *v)).fold(0.0f64, f64::max);
         let hi = if peak > 0.0 { 10f64.powf(peak.log10().ceil() + 0.3) } else { 1.0 };
-        // Ten decades below the largest peak: the state-feedback design sits there.
-        let floor = hi * 1e-10;
+        // Down to a third of the smallest envelope after the bump (the state-feedback design's
+        // sampling error or the inverse design's decay), at most twelve decades below the top.
+        let smallest = series
+            .iter()
+            .flat_map(|(_, p)| p.iter().filter(|(t, _)| *t > bump_time + 0.05).map(|(_, v)| *v))
+            .filter(|v| *v > 0.0)
+            .fold(f64::INFINITY, f64::min);
+        let floor = if smallest.is_finite() { (smallest / 3.0).max(hi * 1e-12).min(hi * 1e-2) } else { hi * 1e-10 };
         let mut chart = ChartBuilder::on(area)
             .margin(14)
             .x_label_area_size(60)
