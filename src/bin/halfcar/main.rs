@@ -338,7 +338,10 @@ fn run(options: &Options) -> Result<bool, String> {
         options.out.display(),
         if options.plots { " and <run>.png, overlay.png" } else { "" }
     );
-    if let Some(open) = rows.iter().find(|r| r.controller.is_none()) {
+    // The paper's open-loop remark, when this is the paper's bump and the run saw all of it.
+    let paper_bump = ["speed", "bump_height", "bump_length"].iter().all(|n| !options.plant_parameters.iter().any(|(m, _)| m == n));
+    let open_loop = rows.iter().find(|r| r.controller.is_none() && r.diverged_at.is_none());
+    if let Some(open) = open_loop.filter(|_| paper_bump && options.end >= plant_parameter(options, "bump_time") + 1.0) {
         println!(
             "The paper (Fig. 3) says the uncontrolled body moves \"approximately 7 cm\" over this bump; the model\n\
              it prints gives {:.3} mm, about {:.0} times less (docs/REPRODUCTION.md).",
