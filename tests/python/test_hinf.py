@@ -1,7 +1,7 @@
 """CentralizedHinf and DecentralizedHinf against the independent SLICOT-based reference
 (tests/reference/hinf/hinf_reference.py; needs slycot and control, pinned in tests/requirements.txt).
 
-Self-contained (its own small fmpy master), so that it does not depend on the helpers of other branches.
+The FMUs are loaded and driven by the shared helpers (cosim.py's master, conftest.py's logging).
 - gamma_opt of each FMU within 0.5% of slycot's bisection;
 - the Rust controller (its matrices from `cargo run --release --example hinf_export`) and slycot's
   sb10fd controller at the same gamma: frequency responses within 1e-6 relative on a grid;
@@ -12,23 +12,20 @@ The decentralized design meets looser limits (1e-4 and 2%); the reasons are at t
 
 from __future__ import annotations
 
-import csv
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-import fmpy
-from fmpy import read_model_description
-from fmpy.fmi2 import FMU2Slave
+from conftest import LOG, REFERENCE_DIR, REPO, free, new_slave, read_reference, unique_name
+from cosim import closed_loop, load
+from test_controllers import initialized_values
 
-REPO = Path(__file__).resolve().parents[2]
-REF_DIR = REPO / "tests" / "reference" / "hinf"
+REF_DIR = REFERENCE_DIR / "hinf"
 sys.path.insert(0, str(REF_DIR))
-sys.path.insert(0, str(REF_DIR.parent))
+sys.path.insert(0, str(REFERENCE_DIR))
 
 H_STEP = 1e-5          # communication step of the bump comparison
 SHIFT = 2.9            # the FMU's bump at 0.1 s stands for the reference's at 3.0 s (all at rest before)
@@ -50,27 +47,6 @@ def rust_export():
     return json.loads(out.stdout)
 
 
-def slave(model_identifier: str):
-    path = REPO / "fmu" / f"{model_identifier}.fmu"
-    assert path.is_file(), f"{path} missing: run `cargo build --release` first"
-    unzipdir = fmpy.extract(str(path))
-    md = read_model_description(unzipdir)
-    s = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier,
-                  instanceName=model_identifier)
-    s.instantiate()
-    return s, {v.name: v.valueReference for v in md.modelVariables}, unzipdir
-
-
-def initialized(model_identifier: str, params=None):
-    s, vr, unzipdir = slave(model_identifier)
-    s.setupExperiment(startTime=0.0)
-    for name, value in (params or {}).items():
-        s.setReal([vr[name]], [float(value)])
-    s.enterInitializationMode()
-    s.exitInitializationMode()
-    return s, vr, unzipdir
-
-
 def as_ss(d):
     return tuple(np.asarray(d[k], float) for k in ("A", "B", "C", "D"))
 
@@ -89,12 +65,8 @@ def max_relative_difference(K1, K2, freqs):
 
 @pytest.mark.parametrize("model_identifier", IDS)
 def test_gamma_opt_matches_slycot(model_identifier, reference):
-    s, vr, _ = initialized(model_identifier)
-    try:
-        g_opt, order = s.getReal([vr["gamma_opt"]])[0], s.getInteger([vr["controller_order"]])[0]
-    finally:
-        s.terminate()
-        s.freeInstance()
+    got = initialized_values(model_identifier, ["gamma_opt", "controller_order"])
+    g_opt, order = got["gamma_opt"], got["controller_order"]
     ref = reference[model_identifier]
     assert abs(g_opt / ref["gamma_opt"] - 1) < 5e-3, (g_opt, ref["gamma_opt"])
     assert order == (14 if model_identifier == "CentralizedHinf" else 10)
@@ -120,43 +92,17 @@ def test_controller_frequency_response_matches_slycot_at_the_same_gamma(model_id
 
 
 def fmu_bump(model_identifier: str, h: float):
-    """HalfCar + controller, bump at 0.1 s, run for T_RUN + 0.1 s at step h; samples every 1e-3 s."""
-    plant, pvr, _ = initialized("HalfCar", {"bump_time": 0.1})
-    ctrl, cvr, _ = initialized(model_identifier)
-    try:
-        links = ["x_b", "phi"]
-        y_refs = [pvr[n] for n in links]
-        c_in = [cvr[n] for n in links]
-        c_out = [cvr["u1"], cvr["u2"]]
-        p_in = [pvr["u1"], pvr["u2"]]
-        rec = [pvr[n] for n in ("x_b", "phi", "x_f", "v_f")]
-        n = int(round((T_RUN + 0.1) / h))
-        every = int(round(1e-3 / h))
-        rows = []
-        for k in range(n + 1):
-            t = k * h
-            ctrl.setReal(c_in, plant.getReal(y_refs))
-            u = ctrl.getReal(c_out)
-            plant.setReal(p_in, u)
-            if k % every == 0:
-                x_b, phi, x_f, v_f = plant.getReal(rec)
-                rows.append((t, x_b, phi, u[0], u[1], x_f, v_f))
-            if k == n:
-                break
-            plant.doStep(t, h)
-            ctrl.doStep(t, h)
-        return np.array(rows)
-    finally:
-        for s in (plant, ctrl):
-            s.terminate()
-            s.freeInstance()
+    """HalfCar + controller (cosim.closed_loop), bump at 0.1 s, run for T_RUN + 0.1 s at step h; samples
+    every 1e-3 s, as rows (t, x_b, phi, u1, u2, x_f, v_f), the columns of the reference CSVs."""
+    time, data = closed_loop(model_identifier, h, t_end=T_RUN + 0.1, every=int(round(1e-3 / h)),
+                             plant_params={"bump_time": 0.1})
+    assert not data["diverged"], f"{model_identifier} diverged at h = {h}"
+    return np.column_stack([time] + [data[n] for n in ("x_b", "phi", "u1", "u2", "x_f", "v_f")])
 
 
 def reference_trace(model_identifier):
-    with open(REF_DIR / f"{model_identifier}.csv") as fh:
-        r = csv.reader(fh)
-        next(r)
-        return np.array([[float(v) for v in row] for row in r])
+    ref = read_reference(f"hinf/{model_identifier}.csv")
+    return np.column_stack([ref[n] for n in ref.dtype.names])
 
 
 @pytest.mark.parametrize("model_identifier", IDS)
@@ -181,23 +127,20 @@ def test_closed_loop_bump_matches_the_continuous_reference(model_identifier):
         assert err <= limit * peak, (name, err, peak)
 
 
-def test_a_failed_synthesis_refuses_initialization_with_the_reason_logged(capfd):
+def test_a_failed_synthesis_refuses_initialization_with_the_reason_logged():
     # k_tf = 0 puts a pole and a zero of the plant at s = 0: no gamma passes the Riccati checks.
-    path = REPO / "fmu" / "CentralizedHinf.fmu"
-    unzipdir = fmpy.extract(str(path))
-    md = read_model_description(unzipdir)
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    s = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="CentralizedHinf", instanceName="failing")
-    s.instantiate(loggingOn=True)
+    fmu = load("CentralizedHinf")
+    name = unique_name("failing")
+    s = new_slave(fmu.unzipdir, fmu.md, name=name, logging_on=True)
+    mark = LOG.mark()
     try:
         s.setupExperiment(startTime=0.0)
-        s.setReal([vr["k_tf"]], [0.0])
+        s.setReal([fmu.vr["k_tf"]], [0.0])
         s.enterInitializationMode()
         with pytest.raises(Exception):
             s.exitInitializationMode()
     finally:
-        s.freeInstance()
-    out = capfd.readouterr()
-    text = out.out + out.err
+        free(s, terminate=False)
+    text = "\n".join(str(r) for r in LOG.since(mark) if r.instance == name)
     print(text)
     assert "H-infinity synthesis failed" in text and "Riccati" in text
