@@ -1,6 +1,8 @@
 """The five PI/PID controller FMUs in closed loop with HalfCar, co-simulated with fmpy, against the
 independent continuous-time references of tests/reference/controllers/ (designs.py,
-closed_loop_reference.py). The references never come from the FMUs.
+closed_loop_reference.py). The references never come from the FMUs. The generic checks of a
+controller FMU (validation, bad calls, closed-loop analysis) also cover the two H-infinity FMUs;
+their syntheses and co-simulated bump are tested against their own reference in test_hinf.py.
 
 Two figures per controller, both in the README's table:
 - CONVERGED_STEP: a communication step at which the co-simulation reproduces the continuous
@@ -15,6 +17,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 
 import numpy as np
 import pytest
@@ -31,6 +34,19 @@ CONTROLLERS = [
     "DecentralizedPID",
     "SequentialPID",
 ]
+
+# The H-infinity FMUs have the same interface (the HalfCar plant parameters; inputs x_b, phi, x_b_ref,
+# phi_ref; outputs u1, u2) and the same closed-loop analysis parameters. Their references are
+# tests/reference/hinf/ (SLICOT), not designs.json; CONVERGED_STEP, USABLE_STEP stay PI/PID only
+# (test_hinf.py checks the H-infinity loops at 1e-5 s over the bump).
+HINF_CONTROLLERS = ["CentralizedHinf", "DecentralizedHinf"]
+ALL_CONTROLLERS = CONTROLLERS + HINF_CONTROLLERS
+
+
+def reference_csv(name: str) -> str:
+    """The continuous closed-loop reference of a controller, relative to tests/reference/."""
+    return f"hinf/{name}.csv" if name in HINF_CONTROLLERS else f"controllers/{name}.csv"
+
 
 GRID = [1e-5, 2e-5, 5e-5, 1e-4, 2e-4, 5e-4, 1e-3, 2e-3, 5e-3, 1e-2]
 
@@ -118,6 +134,36 @@ def initialized_values(name: str, names: list[str], params: dict | None = None) 
         s.freeInstance()
 
 
+def hinf_analysis(name: str) -> dict:
+    """The closed-loop analysis of the SLICOT design of tests/reference/hinf/ (the keys of designs.json),
+    at the FMU's own gamma: gamma_opt of the two bisections differs by 3e-6 relative, which moves the
+    lightly damped wheel-hop pole of CentralizedHinf by 2e-4 of its real part.
+
+    The reference's decoupler (DecentralizedHinf) is the 12-state inverse of DESIGNS.md section 2, not
+    minimal: A - B M^-1 C A^2 keeps 4 modes at s = 0 that are neither controllable nor observable (the
+    FMU's 8-state decoupler drops them). In the closed loop rounding spreads them to |s| ~ 1e-5, so they
+    are removed from the order and the poles here; what remains is the FMU's minimal loop."""
+    sys.path[:0] = [str(REFERENCE_DIR / "hinf"), str(REFERENCE_DIR)]
+    import halfcar_reference as hr
+    import hinf_reference as hr_inf
+    gamma = initialized_values(name, ["gamma"])["gamma"]
+    A, B, E, C = hr.build_matrices(hr.PARAMS)
+    fn = hr_inf.centralized_design if name == "CentralizedHinf" else hr_inf.decentralized_design
+    ref = fn(A, B, C, gamma=gamma)
+    poles = np.linalg.eigvals(hr_inf.plant_loop(A, B, E, C, ref["K"])[0])
+    spurious = 0
+    if "decoupler" in ref:
+        spurious = int(np.sum(np.abs(np.linalg.eigvals(ref["decoupler"][0])) < 1e-6))
+        assert spurious == 4, spurious
+        poles = poles[np.argsort(np.abs(poles))][spurious:]
+        assert np.min(np.abs(poles)) > 1.0
+    up = poles[poles.imag >= 0]
+    near = up[np.argmin(np.abs(up - 47.9j))]
+    return {"controller_order": ref["K"][0].shape[0] - spurious, "max_real_part": float(np.max(poles.real)),
+            "pole_nearest_47.9j": [float(near.real), float(near.imag)],
+            "damping_pole_nearest_47.9j": float(-near.real / abs(near))}
+
+
 def close(a: float, b: float, rel: float = 1e-6) -> bool:
     return math.isclose(a, b, rel_tol=rel, abs_tol=1e-9)
 
@@ -125,14 +171,14 @@ def close(a: float, b: float, rel: float = 1e-6) -> bool:
 # ------------------------------------------------------------------------------ the FMUs themselves
 
 
-@pytest.mark.parametrize("name", CONTROLLERS)
+@pytest.mark.parametrize("name", ALL_CONTROLLERS)
 def test_controller_fmu_validates(name):
     assert validate_fmu(str(load(name).path)) == []
 
 
-@pytest.mark.parametrize("name", CONTROLLERS)
+@pytest.mark.parametrize("name", ALL_CONTROLLERS)
 def test_closed_loop_analysis_read_from_the_fmu_matches_the_python_design(name):
-    d = designs()[name]
+    d = hinf_analysis(name) if name in HINF_CONTROLLERS else designs()[name]
     got = initialized_values(name, ["controller_order", "closed_loop_slowest_pole", "wheel_hop_pole_real",
                                     "wheel_hop_pole_imag", "wheel_hop_damping"])
     assert got["controller_order"] == d["controller_order"]
@@ -211,7 +257,7 @@ BAD_CALLS = [
 ]
 
 
-@pytest.mark.parametrize("name", CONTROLLERS)
+@pytest.mark.parametrize("name", ALL_CONTROLLERS)
 @pytest.mark.parametrize("state,call,expected", [c[1:] for c in BAD_CALLS], ids=[c[0] for c in BAD_CALLS])
 def test_bad_call_to_a_controller_is_refused(name, state, call, expected):
     fmu = load(name)
