@@ -6,6 +6,9 @@
   gamma = gamma_factor x gamma_opt, order 8 + 2 ws_order (14 by default). Strictly proper: no direct
   feedthrough. The synthesis runs when the FMU leaves initialization, for the plant parameters below;
   docs/DESIGNS.md section 6 defines it exactly.
+  Controller states (Model Exchange): the 14 of the central controller, one per state of the generalized plant
+  [x_Ws (2 ws_order); x_G (8)] in the synthesis' coordinates. Model Exchange declares 14 (ws_order = 3): with
+  another ws_order an ME instance refuses fmi2ExitInitializationMode (the runtime checks the count).
 -->
 <fmu modelIdentifier="CentralizedHinf"
      description="Centralized H-infinity (section 3.1.2, eq. 10-12): S/KS mixed sensitivity with Ws = diag(w, w), w = 0.066667 (s+11.45)^3/(s+0.2154)^3, Wu = 1e-11 I, central controller at 1.0094 gamma_opt, which reproduces eq. (12)"
@@ -59,4 +62,19 @@
   <variable name="wheel_hop_pole_real" causality="calculatedParameter" variability="fixed" type="Real" unit="1/s" description="Real part of the closed-loop pole nearest +47.9j (the front wheel on its tyre, the plant's transmission zero sqrt(k_tf/m_wf))"/>
   <variable name="wheel_hop_pole_imag" causality="calculatedParameter" variability="fixed" type="Real" unit="rad/s" description="Imaginary part of the closed-loop pole nearest +47.9j"/>
   <variable name="wheel_hop_damping" causality="calculatedParameter" variability="fixed" type="Real" unit="1" description="Damping ratio -Re/|p| of the closed-loop pole nearest +47.9j"/>
+  <!-- Controller states (Model Exchange): x_c of the design, in its order. -->
+  <variable name="xc_1" causality="local" variability="continuous" type="Real" state="true" description="Controller state 1 of 14 (mixed units: see the design in docs/DESIGNS.md)"/>
+  <variable name="xc_2" causality="local" variability="continuous" type="Real" state="true" description="Controller state 2 of 14 (mixed units: see the design in docs/DESIGNS.md)"/>
+  <variable name="xc_3" causality="local" variability="continuous" type="Real" state="true" description="Controller state 3 of 14 (mixed units: see the design in docs/DESIGNS.md)"/>
+  <variable name="xc_4" causality="local" variability="continuous" type="Real" state="true" description="Controller state 4 of 14 (mixed units: see the design in docs/DESIGNS.md)"/>
+  <variable name="xc_5" causality="local" variability="continuous" type="Real" state="true" description="Controller state 5 of 14 (mixed units: see the design in docs/DESIGNS.md)"/>
+  <variable name="xc_6" causality="local" variability="continuous" type="Real" state="true" description="Controller state 6 of 14 (mixed units: see the design in docs/DESIGNS.md)"/>
+  <variable name="xc_7" causality="local" variability="continuous" type="Real" state="true" description="Controller state 7 of 14 (mixed units: see the design in docs/DESIGNS.md)"/>
+  <variable name="xc_8" causality="local" variability="continuous" type="Real" state="true" description="Controller state 8 of 14 (mixed units: see the design in docs/DESIGNS.md)"/>
+  <variable name="xc_9" causality="local" variability="continuous" type="Real" state="true" description="Controller state 9 of 14 (mixed units: see the design in docs/DESIGNS.md)"/>
+  <variable name="xc_10" causality="local" variability="continuous" type="Real" state="true" description="Controller state 10 of 14 (mixed units: see the design in docs/DESIGNS.md)"/>
+  <variable name="xc_11" causality="local" variability="continuous" type="Real" state="true" description="Controller state 11 of 14 (mixed units: see the design in docs/DESIGNS.md)"/>
+  <variable name="xc_12" causality="local" variability="continuous" type="Real" state="true" description="Controller state 12 of 14 (mixed units: see the design in docs/DESIGNS.md)"/>
+  <variable name="xc_13" causality="local" variability="continuous" type="Real" state="true" description="Controller state 13 of 14 (mixed units: see the design in docs/DESIGNS.md)"/>
+  <variable name="xc_14" causality="local" variability="continuous" type="Real" state="true" description="Controller state 14 of 14 (mixed units: see the design in docs/DESIGNS.md)"/>
 </fmu>

@@ -7,6 +7,10 @@
   w = ((s/M^(1/n) + omega_B)/(s + omega_B A^(1/n)))^n (the weight of eq. 15 is unreadable) and Wu = wu,
   its modes faster than reduction_cutoff residualized. Order 8 + 2 x (2 + n - 2) = 10 by default.
   Direct feedthrough (the decoupler and the residualized modes). docs/DESIGNS.md section 7.
+  Controller states (Model Exchange): the residualized SISO controller of loop 1 and of loop 2 (1 state each by
+  default), then the decoupler's 8 (2 x 2 filter states, the 4 zero dynamics of the plant). Model Exchange
+  declares 10 (ws_order = 1, two modes residualized per loop): with another order an ME instance refuses
+  fmi2ExitInitializationMode (the runtime checks the count).
 -->
 <fmu modelIdentifier="DecentralizedHinf"
      description="Decentralized H-infinity (section 3.2.4, eq. 15-17): inverse decoupler with fast poles p, one SISO S/KS design per loop (Skogestad weight M = 2, A = 1e-4, omega_B = 100 rad/s, Wu = 1e-11), roll-off poles near 4e8 rad/s residualized; cancels the plant's undamped zero at 47.9 rad/s (the front wheel keeps oscillating)"
@@ -67,4 +71,15 @@
   <variable name="crossover" causality="calculatedParameter" variability="fixed" type="Real" unit="rad/s" description="Gain crossover of each decoupled loop g k (the MIMO loop broken at either channel is exactly this loop)"/>
   <variable name="phase_margin" causality="calculatedParameter" variability="fixed" type="Real" description="Phase margin of each decoupled loop at its crossover, degrees"/>
   <variable name="loop_change_at_crossover" causality="calculatedParameter" variability="fixed" type="Real" unit="1" description="|L_reduced / L_full - 1| of the decoupled loop at the crossover: the change the residualization causes"/>
+  <!-- Controller states (Model Exchange): x_c of the design, in its order. -->
+  <variable name="xc_1" causality="local" variability="continuous" type="Real" state="true" description="Controller state 1 of 10 (mixed units: see the design in docs/DESIGNS.md)"/>
+  <variable name="xc_2" causality="local" variability="continuous" type="Real" state="true" description="Controller state 2 of 10 (mixed units: see the design in docs/DESIGNS.md)"/>
+  <variable name="xc_3" causality="local" variability="continuous" type="Real" state="true" description="Controller state 3 of 10 (mixed units: see the design in docs/DESIGNS.md)"/>
+  <variable name="xc_4" causality="local" variability="continuous" type="Real" state="true" description="Controller state 4 of 10 (mixed units: see the design in docs/DESIGNS.md)"/>
+  <variable name="xc_5" causality="local" variability="continuous" type="Real" state="true" description="Controller state 5 of 10 (mixed units: see the design in docs/DESIGNS.md)"/>
+  <variable name="xc_6" causality="local" variability="continuous" type="Real" state="true" description="Controller state 6 of 10 (mixed units: see the design in docs/DESIGNS.md)"/>
+  <variable name="xc_7" causality="local" variability="continuous" type="Real" state="true" description="Controller state 7 of 10 (mixed units: see the design in docs/DESIGNS.md)"/>
+  <variable name="xc_8" causality="local" variability="continuous" type="Real" state="true" description="Controller state 8 of 10 (mixed units: see the design in docs/DESIGNS.md)"/>
+  <variable name="xc_9" causality="local" variability="continuous" type="Real" state="true" description="Controller state 9 of 10 (mixed units: see the design in docs/DESIGNS.md)"/>
+  <variable name="xc_10" causality="local" variability="continuous" type="Real" state="true" description="Controller state 10 of 10 (mixed units: see the design in docs/DESIGNS.md)"/>
 </fmu>

@@ -5,8 +5,9 @@ the plant and a controller together, with no communication step at all.
 - HalfCar + controller: both FMUs as Model Exchange instances, their continuous states stacked and
   integrated by scipy's solve_ivp (a stand-in for any importer's solver), stopping at the time
   events the plant announces (the wheels getting on and off the bump). The result matches the
-  continuous closed-loop reference of tests/reference/controllers/, which no co-simulation at a
-  practical step does for the high-gain controllers.
+  continuous closed-loop reference of tests/reference/controllers/ (tests/reference/hinf/ for the
+  H-infinity controllers), which no co-simulation at a practical step does for the high-gain
+  controllers.
 """
 
 from __future__ import annotations
@@ -22,9 +23,19 @@ from fmpy.fmi2 import FMU2Model
 
 from conftest import CALLBACKS, read_reference, unique_name
 from cosim import load
-from test_controllers import CONTROLLERS, compared_signals
+from test_controllers import ALL_CONTROLLERS, compared_signals, reference_csv
 
 ME_TOLERANCE = 0.001   # 0.1 % of the peak
+
+
+def me_tolerance(name: str) -> float:
+    """DecentralizedHinf: its SLICOT reference is a different controller, not a more accurate one. The two
+    SISO syntheses agree only to about 3e-5 relative (as much as double precision determines with
+    Wu = 1e-11), and that leaks the undamped front-wheel oscillation into x_b and phi: the continuous
+    loops differ by 0.83 % of peak (test_hinf.py), and this test measures 0.83 % in x_b and phi, 0.2 % in
+    u1, u2. So it gets test_hinf.py's 2 %, not 0.1 %. (CentralizedHinf, whose controllers agree to 2e-9,
+    meets the 0.1 %.)"""
+    return 0.02 if name == "DecentralizedHinf" else ME_TOLERANCE
 METHOD, RTOL = "Radau", 1e-8
 
 
@@ -151,11 +162,11 @@ def closed_loop_model_exchange(controller_id: str, t_end: float = 10.0):
         ctrl.free()
 
 
-@pytest.mark.parametrize("name", CONTROLLERS)
+@pytest.mark.parametrize("name", ALL_CONTROLLERS)
 def test_closed_loop_in_model_exchange_matches_the_continuous_reference(name):
     time, data = closed_loop_model_exchange(name)
-    ref = read_reference(f"controllers/{name}.csv")
+    ref = read_reference(reference_csv(name))
     for signal in compared_signals(name):
         error = peak_error(time, data[signal], ref["time"], ref[signal])
         print(f"{name} ME {signal}: max error {error:.2e} of peak")
-        assert error < ME_TOLERANCE, (signal, error)
+        assert error < me_tolerance(name), (signal, error)
