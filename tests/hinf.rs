@@ -138,6 +138,9 @@ fn the_fmus_design_at_initialization_and_a_failed_synthesis_refuses_it() {
         let (g_opt, g) = (values.real(vr("gamma_opt")), values.real(vr("gamma")));
         println!("{id}: order {order}, gamma_opt {g_opt:.8}, gamma {g:.8}, norm {:.8}, residual {:.1e}", values.real(vr("closed_loop_norm")), values.real(vr("riccati_residual")));
         assert_eq!(model.states().len() as i32, order);
+        // Model Exchange: the modelDescription declares the default design's states (checked again at
+        // fmi2ExitInitializationMode of an ME instance).
+        assert_eq!(entry.info.states.len(), model.states().len(), "{id}: declared states vs the default design");
         assert!(values.real(vr("closed_loop_norm")) <= g && g >= g_opt);
         assert!(values.real(vr("riccati_residual")) < 1e-9);
         // A front tyre of zero stiffness puts a pole and a zero of the plant at s = 0: the S/KS
