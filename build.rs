@@ -10,6 +10,8 @@
 //!    this crate's cdylib with a nested `cargo build` into its own target directory (a build script
 //!    cannot see its own crate's library), zips `fmu/<Id>.fmu` for every model, and writes the C
 //!    header of the exported ABI with cbindgen to `fmu/include/halfcar_fmi2.h`.
+//! 3. Right after, `build/ssp.rs` writes the SSP 1.0 closed loop `ssp/<Controller>Loop.ssp` of the
+//!    plant with every controller, from the FMUs just packaged.
 
 use serde::Deserialize;
 use sha2::{Digest, Sha256};
@@ -20,6 +22,9 @@ use std::fs;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;
+
+#[path = "build/ssp.rs"]
+mod ssp;
 
 /// Set in the environment of the nested cargo build so that it does not package again.
 const NESTED_GUARD: &str = "HALFCAR_FMU_NESTED_BUILD";
@@ -88,6 +93,7 @@ fn main() {
     let out_dir = PathBuf::from(env::var("OUT_DIR").unwrap());
     println!("cargo:rerun-if-changed=modelDescription");
     println!("cargo:rerun-if-changed=build.rs");
+    println!("cargo:rerun-if-changed=build");
     println!("cargo:rerun-if-env-changed={NESTED_GUARD}");
 
     let sources = read_sources(&manifest_dir.join("modelDescription"));
@@ -118,6 +124,8 @@ fn main() {
         let documentation = documentation_html(source, &doc_template);
         package_fmu(&fmu_dir, source, &xml.text, &documentation, &library);
     }
+    let packaged: Vec<&FmuSource> = descriptions.iter().map(|(source, _)| *source).collect();
+    ssp::write_packages(&manifest_dir.join("ssp"), &fmu_dir, &packaged);
     write_c_header(&manifest_dir, &fmu_dir.join("include"));
 }
 
