@@ -22,7 +22,7 @@ So what holds, and is asserted, within 1e-9 of the peak of each signal:
    last bits of the times libcosim's nanosecond clock hands to doStep, or of its arithmetic);
 4. cosim.py's sequential result: for a controller without direct feedthrough
    (DecentralizedPIInverse) the orders coincide and libcosim matches it; with feedthrough the late
-   D y is an O(h) difference (0.2-3.5 % of the peak at the usable steps, see test_ssp.py), and both
+   D y is an O(h) difference (0.8-3.5 % of the peak at the usable steps, see test_ssp.py), and both
    stay within 5 % of the continuous loop.
 """
 

@@ -16,7 +16,7 @@ loops.py:
    same, and simulate_ssp matches cosim.py to 1e-9 of the peak (what is left, ~1e-12, is the
    master's time arithmetic t += h against k h).
 3. With direct feedthrough the late D y is a second first-order sampling error, of the size of
-   cosim.py's own and on the other side of the continuous loop (measured: the SSP master is 0.2 %
+   cosim.py's own and on the other side of the continuous loop (measured: the SSP master is 0.8 %
    to 3.5 % of the peak away from cosim.py, and as far from the continuous loop as cosim.py, within
    a factor 3). Both approximate the same continuous loop, so simulate_ssp is checked against the
    continuous reference with the usable-step tolerance of test_controllers.py: traces and peaks of
