@@ -2,13 +2,16 @@
 //! the pole nearest +47.9j (the front wheel's undamped transmission zero, sqrt(k_tf / m_wf)) with
 //! its damping ratio, controller order, and the margins of each loop broken at a plant input.
 
+use super::eigen::{balance, schur_eigenvalues};
 use super::transfer::{closed_loop, evaluate, margins, Margins, C64};
 use super::Controller;
 use crate::lti::StateSpace;
-use nalgebra::{DMatrix, Schur};
+use nalgebra::DMatrix;
 
 /// Eigenvalues of a general real matrix: diagonal balancing (as LAPACK's gebal, powers of 2, so
-/// exact), then nalgebra's real Schur form. Sorted by decreasing real part, then by imaginary part.
+/// exact; it improves the accuracy on badly scaled closed loops, gains of 1e5 against plant
+/// entries of 1e-4), then nalgebra's real Schur form. Sorted by decreasing real part, then by
+/// imaginary part.
 pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<C64>, String> {
     if a.nrows() != a.ncols() {
         return Err("eigenvalues of a non-square matrix".into());
@@ -21,60 +24,8 @@ pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<C64>, String> {
         return Ok(Vec::new());
     }
     let mut m = a.clone();
-    balance(&mut m);
-    let schur = Schur::try_new(m, f64::EPSILON, 100_000).ok_or("the Schur iteration did not converge")?;
-    let mut poles: Vec<C64> = schur.complex_eigenvalues().iter().copied().collect();
-    poles.sort_by(|x, y| y.re.total_cmp(&x.re).then(x.im.total_cmp(&y.im)));
-    Ok(poles)
-}
-
-/// In-place diagonal similarity scaling D^-1 A D with powers of two that makes the norms of each
-/// row and column comparable (Parlett and Reinsch), which improves the eigenvalue accuracy of
-/// badly scaled closed loops (gains of 1e5 against plant entries of 1e-4).
-fn balance(m: &mut DMatrix<f64>) {
-    let n = m.nrows();
-    let radix = 2.0f64;
-    for _sweep in 0..100 {
-        let mut converged = true;
-        for i in 0..n {
-            let mut c = 0.0;
-            let mut r = 0.0;
-            for j in 0..n {
-                if j != i {
-                    c += m[(j, i)].abs();
-                    r += m[(i, j)].abs();
-                }
-            }
-            if c == 0.0 || r == 0.0 {
-                continue;
-            }
-            let s = c + r;
-            let mut f = 1.0;
-            let (mut cc, mut rr) = (c, r);
-            while cc < rr / radix {
-                cc *= radix;
-                rr /= radix;
-                f *= radix;
-            }
-            while cc >= rr * radix {
-                cc /= radix;
-                rr *= radix;
-                f /= radix;
-            }
-            if (cc + rr) < 0.95 * s {
-                converged = false;
-                for j in 0..n {
-                    m[(i, j)] /= f;
-                }
-                for j in 0..n {
-                    m[(j, i)] *= f;
-                }
-            }
-        }
-        if converged {
-            break;
-        }
-    }
+    balance(&mut m, 100);
+    schur_eigenvalues(m, f64::EPSILON, 100_000).ok_or_else(|| "the Schur iteration did not converge".to_string())
 }
 
 /// Damping ratio of a pole: -Re / |p| (1 for a pole at the origin by convention here: 0/0 -> NaN

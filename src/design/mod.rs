@@ -16,11 +16,13 @@
 //!   (3.2.2), [`pid`] (3.2.3), [`sequential`] (3.3).
 //! - [`hinf`] (sections 3.1.2, 3.2.4): Riccati, H-infinity norm, central controller, gamma
 //!   bisection, model reduction, the centralized and decentralized H-infinity designs.
+//! - [`eigen`]: balancing and the sorted Schur eigenvalues under both eigenvalue routines.
 //! - [`analysis`]: closed-loop poles, slowest pole, pole nearest +47.9j, margins per loop, and
 //!   the sampled-data loop of a co-simulation at step h (`sampled_poles`).
 
 pub mod analysis;
 pub mod centralized_pi;
+pub mod eigen;
 pub mod hinf;
 pub mod inverse_decoupling;
 pub mod markov;

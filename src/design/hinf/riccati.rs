@@ -18,6 +18,7 @@
 //! The equation: H = [[A, -G], [-Q, -A']] (G, Q symmetric, G may be indefinite), solution X
 //! (symmetric) of A' X + X A - X G X + Q = 0 with A - G X stable.
 
+use super::super::eigen::{balance, schur_eigenvalues};
 use nalgebra::DMatrix;
 
 /// A stabilizing solution and how well it checks.
@@ -44,53 +45,7 @@ fn fro(m: &DMatrix<f64>) -> f64 {
 /// Parlett-Reinsch balancing scales (powers of 2) of a square matrix: D^-1 M D has rows and
 /// columns of comparable norms; returns the diagonal of D.
 pub fn balancing_scales(m: &DMatrix<f64>) -> Vec<f64> {
-    let n = m.nrows();
-    let mut m = m.clone();
-    let mut d = vec![1.0; n];
-    let radix = 2.0f64;
-    for _sweep in 0..200 {
-        let mut converged = true;
-        for i in 0..n {
-            let mut c = 0.0;
-            let mut r = 0.0;
-            for j in 0..n {
-                if j != i {
-                    c += m[(j, i)].abs();
-                    r += m[(i, j)].abs();
-                }
-            }
-            if c == 0.0 || r == 0.0 || !c.is_finite() || !r.is_finite() {
-                continue;
-            }
-            let s = c + r;
-            let mut f = 1.0;
-            let (mut cc, mut rr) = (c, r);
-            while cc < rr / radix {
-                cc *= radix;
-                rr /= radix;
-                f *= radix;
-            }
-            while cc >= rr * radix {
-                cc /= radix;
-                rr *= radix;
-                f /= radix;
-            }
-            if (cc + rr) < 0.95 * s {
-                converged = false;
-                d[i] *= f;
-                for j in 0..n {
-                    m[(i, j)] /= f;
-                }
-                for j in 0..n {
-                    m[(j, i)] *= f;
-                }
-            }
-        }
-        if converged {
-            break;
-        }
-    }
-    d
+    balance(&mut m.clone(), 200)
 }
 
 /// Eigenvalues of a general real matrix: Parlett-Reinsch balancing, then nalgebra's real Schur
@@ -111,9 +66,7 @@ pub fn eigenvalues(m: &DMatrix<f64>) -> Result<Vec<nalgebra::Complex<f64>>, Stri
     let mb = DMatrix::from_fn(n, n, |i, j| m[(i, j)] * d[j] / d[i]);
     let mut eps = f64::EPSILON;
     for _ in 0..6 {
-        if let Some(schur) = nalgebra::Schur::try_new(mb.clone(), eps, 20_000) {
-            let mut ev: Vec<nalgebra::Complex<f64>> = schur.complex_eigenvalues().iter().copied().collect();
-            ev.sort_by(|x, y| y.re.total_cmp(&x.re).then(x.im.total_cmp(&y.im)));
+        if let Some(ev) = schur_eigenvalues(mb.clone(), eps, 20_000) {
             return Ok(ev);
         }
         eps *= 4.0;
