@@ -61,6 +61,58 @@ pub fn phase_margin_at(l: C64) -> f64 {
     }
 }
 
+/// A golden-section search for a minimum of `g` on [lo, hi], one step at a time: the caller owns
+/// the loop and its stopping rule. The interior points are x1 < x2 with g1 = g(x1), g2 = g(x2).
+pub(crate) struct GoldenSection<G: Fn(f64) -> f64> {
+    g: G,
+    pub lo: f64,
+    pub hi: f64,
+    pub x1: f64,
+    pub x2: f64,
+    pub g1: f64,
+    pub g2: f64,
+}
+
+impl<G: Fn(f64) -> f64> GoldenSection<G> {
+    pub fn new(g: G, lo: f64, hi: f64) -> Self {
+        let ratio = Self::ratio();
+        let (x1, x2) = (hi - ratio * (hi - lo), lo + ratio * (hi - lo));
+        let (g1, g2) = (g(x1), g(x2));
+        GoldenSection { g, lo, hi, x1, x2, g1, g2 }
+    }
+
+    fn ratio() -> f64 {
+        0.5 * (5f64.sqrt() - 1.0)
+    }
+
+    /// Drops the end beyond the worse interior point and evaluates g at one new point.
+    pub fn step(&mut self) {
+        let ratio = Self::ratio();
+        if self.g1 < self.g2 {
+            self.hi = self.x2;
+            self.x2 = self.x1;
+            self.g2 = self.g1;
+            self.x1 = self.hi - ratio * (self.hi - self.lo);
+            self.g1 = (self.g)(self.x1);
+        } else {
+            self.lo = self.x1;
+            self.x1 = self.x2;
+            self.g1 = self.g2;
+            self.x2 = self.lo + ratio * (self.hi - self.lo);
+            self.g2 = (self.g)(self.x2);
+        }
+    }
+
+    /// The better interior point and its value (x2 on a tie).
+    pub fn best(&self) -> (f64, f64) {
+        if self.g1 < self.g2 {
+            (self.x1, self.g1)
+        } else {
+            (self.x2, self.g2)
+        }
+    }
+}
+
 /// Roots of a real function of the frequency on a grid: every sign change between neighbouring
 /// grid points, and every pair of roots hidden between two grid points (a lightly damped mode can
 /// cross and re-cross within one grid interval): around each interior grid point where f has a
@@ -85,30 +137,15 @@ fn roots(f: &dyn Fn(f64) -> Option<f64>, grid: &[f64]) -> Vec<f64> {
         }
         // golden-section search of the minimum of sign * f over log w in [w_(k-1), w_(k+1)]
         let g = |x: f64| f(x.exp()).filter(|v| v.is_finite()).map(|v| sign * v).unwrap_or(f64::INFINITY);
-        let ratio = 0.5 * (5f64.sqrt() - 1.0);
-        let (mut lo, mut hi) = (grid[k - 1].ln(), grid[k + 1].ln());
-        let (mut x1, mut x2) = (hi - ratio * (hi - lo), lo + ratio * (hi - lo));
-        let (mut g1, mut g2) = (g(x1), g(x2));
+        let mut search = GoldenSection::new(g, grid[k - 1].ln(), grid[k + 1].ln());
         for _ in 0..100 {
-            if g1 < 0.0 || g2 < 0.0 || hi - lo < 1e-13 {
+            if search.g1 < 0.0 || search.g2 < 0.0 || search.hi - search.lo < 1e-13 {
                 break;
             }
-            if g1 < g2 {
-                hi = x2;
-                x2 = x1;
-                g2 = g1;
-                x1 = hi - ratio * (hi - lo);
-                g1 = g(x1);
-            } else {
-                lo = x1;
-                x1 = x2;
-                g1 = g2;
-                x2 = lo + ratio * (hi - lo);
-                g2 = g(x2);
-            }
+            search.step();
         }
-        let turn = if g1 < g2 { x1 } else { x2 };
-        if g1.min(g2) < 0.0 {
+        let (turn, g_min) = search.best();
+        if g_min < 0.0 {
             brackets.push((grid[k - 1], turn.exp()));
             brackets.push((turn.exp(), grid[k + 1]));
         }

@@ -10,7 +10,7 @@
 //! iteration converges quadratically and stops when H has no imaginary eigenvalue.
 
 use super::riccati::eigenvalues;
-use super::super::transfer::{frequency_response, C64};
+use super::super::transfer::{frequency_response, GoldenSection, C64};
 use crate::lti::StateSpace;
 use nalgebra::DMatrix;
 
@@ -82,35 +82,15 @@ pub fn balance_realization(sys: &StateSpace) -> StateSpace {
 
 /// Golden-section refinement of a local maximum of sigma_max in log w on [lo, hi].
 fn refine_peak(sys: &StateSpace, lo: f64, hi: f64) -> (f64, f64) {
-    let (mut a, mut b) = (lo.ln(), hi.ln());
-    let r = 0.5 * (5f64.sqrt() - 1.0);
-    let f = |x: f64| sigma_max(sys, x.exp()).unwrap_or(0.0);
-    let mut c = b - r * (b - a);
-    let mut d = a + r * (b - a);
-    let (mut fc, mut fd) = (f(c), f(d));
+    let mut search = GoldenSection::new(|x: f64| -sigma_max(sys, x.exp()).unwrap_or(0.0), lo.ln(), hi.ln());
     for _ in 0..80 {
-        if fc > fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - r * (b - a);
-            fc = f(c);
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + r * (b - a);
-            fd = f(d);
-        }
-        if (b - a).abs() < 1e-13 {
+        search.step();
+        if (search.hi - search.lo).abs() < 1e-13 {
             break;
         }
     }
-    if fc > fd {
-        (fc, c.exp())
-    } else {
-        (fd, d.exp())
-    }
+    let (x, minus_peak) = search.best();
+    (-minus_peak, x.exp())
 }
 
 /// A lower bound of the norm from a logarithmic grid over the poles' range, the frequencies
