@@ -151,8 +151,9 @@ pub fn transfer_function(sys: &StateSpace, i: usize, j: usize) -> Result<Transfe
     Ok(TransferFunction { num: num_asc.into_iter().rev().collect(), den })
 }
 
-fn psd_sqrt_factor(w: &DMatrix<f64>) -> DMatrix<f64> {
-    // L with L L' = W (W symmetric positive semidefinite up to rounding), from its eigen-decomposition.
+/// L with L L' = W (W symmetric positive semidefinite up to rounding), from the eigen-decomposition
+/// of the symmetric part of W, negative eigenvalues taken as zero.
+pub(crate) fn psd_sqrt_factor(w: &DMatrix<f64>) -> DMatrix<f64> {
     let e = SymmetricEigen::new((w + w.transpose()) * 0.5);
     let mut l = e.eigenvectors.clone();
     for (k, lambda) in e.eigenvalues.iter().enumerate() {

@@ -25,6 +25,7 @@
 //! checked: the closed loop is stable and its H-infinity norm is at most gamma.
 
 use super::riccati::eigenvalues;
+use super::algebra::psd_sqrt_factor;
 use super::norm::hinf_norm;
 use super::riccati::{care, CareSolution};
 use crate::lti::StateSpace;
@@ -134,18 +135,6 @@ fn sym_min_eig_scaled(x: &DMatrix<f64>) -> f64 {
     SymmetricEigen::new(xs).eigenvalues.iter().copied().fold(f64::INFINITY, f64::min)
 }
 
-fn psd_factor(w: &DMatrix<f64>) -> DMatrix<f64> {
-    let e = SymmetricEigen::new((w + w.transpose()) * 0.5);
-    let mut l = e.eigenvectors.clone();
-    for (k, lambda) in e.eigenvalues.iter().enumerate() {
-        let s = lambda.max(0.0).sqrt();
-        for r in 0..l.nrows() {
-            l[(r, k)] *= s;
-        }
-    }
-    l
-}
-
 /// Tolerances of the checks.
 pub const PSD_TOLERANCE: f64 = 1e-7;
 pub const NORM_TOLERANCE: f64 = 1e-6;
@@ -228,7 +217,7 @@ pub fn central_controller(plant: &GeneralizedPlant, gamma: f64) -> Result<HinfCo
     }
     // rho(X Y) = lambda_max(Ly' X Ly) with Y = Ly Ly' (symmetric eigenproblems only: X Y itself
     // is too badly scaled for the nonsymmetric QR iteration).
-    let ly = psd_factor(y);
+    let ly = psd_sqrt_factor(y);
     let m = ly.transpose() * x * &ly;
     let rho = SymmetricEigen::new((&m + m.transpose()) * 0.5).eigenvalues.iter().map(|v| v.abs()).fold(0.0, f64::max);
     let coupling = rho / g2;
