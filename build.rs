@@ -446,10 +446,12 @@ fn rust_table(source: &FmuSource, guid: &str) -> String {
     out
 }
 
-/// documentation/index.html: the hand-written page of the model with the generated variable table.
+/// documentation/index.html: the hand-written page of the model, its `{{INCLUDE name}}` lines
+/// expanded (see [`include_shared`]), with the generated variable table at `{{VARIABLES}}`.
 fn documentation_html(source: &FmuSource, template: &Path) -> String {
     let page = fs::read_to_string(template)
         .unwrap_or_else(|e| panic!("{}: {e} (every FMU needs its documentation page)", template.display()));
+    let page = include_shared(&page, template);
     let mut table = String::from(
         "<table>\n<tr><th>value reference</th><th>name</th><th>causality</th><th>variability</th><th>type</th><th>start</th><th>unit</th><th>description</th></tr>\n",
     );
@@ -470,6 +472,36 @@ fn documentation_html(source: &FmuSource, template: &Path) -> String {
     table.push_str("</table>\n");
     assert!(page.contains("{{VARIABLES}}"), "{}: needs a {{{{VARIABLES}}}} placeholder", template.display());
     page.replace("{{VARIABLES}}", &table)
+}
+
+/// Replaces every `{{INCLUDE name}}` of a documentation page by `modelDescription/shared/<name>.html`,
+/// the text several pages share (not expanded again; its final newline dropped, so the placeholder's
+/// own line ending stays). The snippets live in a folder of their own: only `modelDescription/*.xml`
+/// are FMUs, and every `<Id>.html` next to them is the page of one.
+fn include_shared(page: &str, template: &Path) -> String {
+    const OPEN: &str = "{{INCLUDE ";
+    let shared = template.parent().unwrap().join("shared");
+    let mut out = String::with_capacity(page.len());
+    let mut rest = page;
+    while let Some(start) = rest.find(OPEN) {
+        out.push_str(&rest[..start]);
+        let after = &rest[start + OPEN.len()..];
+        let end = after.find("}}").unwrap_or_else(|| panic!("{}: an {OPEN}... without its }}}}", template.display()));
+        let name = after[..end].trim();
+        assert!(
+            !name.is_empty() && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-'),
+            "{}: {OPEN}{name}}}}}: a snippet name is letters, digits, _ and -",
+            template.display()
+        );
+        let path = shared.join(format!("{name}.html"));
+        println!("cargo:rerun-if-changed={}", path.display());
+        let text = fs::read_to_string(&path)
+            .unwrap_or_else(|e| panic!("{}: {OPEN}{name}}}}}: {}: {e}", template.display(), path.display()));
+        out.push_str(text.strip_suffix('\n').unwrap_or(&text));
+        rest = &after[end + 2..];
+    }
+    out.push_str(rest);
+    out
 }
 
 /// Builds the cdylib of this crate in a target directory of its own and returns its path.
