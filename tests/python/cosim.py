@@ -18,7 +18,7 @@ import fmpy
 from fmpy import read_model_description
 from fmpy.fmi2 import FMU2Slave, fmi2Integer, fmi2Real, fmi2True, fmi2ValueReference
 
-from conftest import CALLBACKS, REPO, unique_name
+from conftest import CALLBACKS, REPO, initialize, unique_name
 
 RECORDED = ("x_b", "phi", "u1", "u2", "x_f", "v_f")
 
@@ -76,14 +76,7 @@ def closed_loop(controller_id: str | None, h: float, t_end: float = 10.0, every:
     plant, ctrl = plant_fmu.slave("plant"), ctrl_fmu.slave(controller_id)
     try:
         for s, vr, params in ((plant, pvr, plant_params), (ctrl, cvr, controller_params)):
-            s.setupExperiment(startTime=0.0)
-            for name, value in (params or {}).items():
-                if isinstance(value, bool):
-                    s.setBoolean([vr[name]], [value])
-                else:
-                    s.setReal([vr[name]], [float(value)])
-            s.enterInitializationMode()
-            s.exitInitializationMode()
+            initialize(s, vr, params, stop=None)
         plant_outputs = plant_fmu.variables("output")
         links = [name for name in ctrl_fmu.variables("input") if name in plant_outputs]
         forces = [name for name in ctrl_fmu.variables("output") if name in ("u1", "u2")]
@@ -145,14 +138,7 @@ def _open_loop(h: float, t_end: float, every: int, plant_params: dict | None, re
     pvr = plant_fmu.vr
     plant = plant_fmu.slave("plant")
     try:
-        plant.setupExperiment(startTime=0.0)
-        for name, value in (plant_params or {}).items():
-            if isinstance(value, bool):
-                plant.setBoolean([pvr[name]], [value])
-            else:
-                plant.setReal([pvr[name]], [float(value)])
-        plant.enterInitializationMode()
-        plant.exitInitializationMode()
+        initialize(plant, pvr, plant_params, stop=None)
         rec = (fmi2ValueReference * len(recorded))(*[pvr[n] for n in recorded])
         r = (fmi2Real * len(recorded))()
         pc = plant.component

@@ -104,6 +104,15 @@ def describe(name: str, h: float, dev: dict) -> str:
         f"{s} trace {dev[s][0]:.2e} peak {dev[s][1]:+.2e}" for s in compared_signals(name))
 
 
+def compare(name: str, h: float, tolerance: float) -> tuple[dict, bool, str]:
+    """The closed loop at step h against the reference: its deviations, whether they are within
+    `tolerance` on the compared signals, and their description (printed)."""
+    dev = deviations(name, h)
+    report = describe(name, h, dev)
+    print(report)
+    return dev, within(dev, tolerance, compared_signals(name)), report
+
+
 def designs() -> dict:
     return json.loads((REFERENCE_DIR / "controllers" / "designs.json").read_text())["designs"]
 
@@ -271,9 +280,8 @@ def test_bad_call_to_a_controller_is_refused(name, state, call, expected):
 @pytest.mark.parametrize("name", CONTROLLERS)
 def test_closed_loop_converges_to_the_continuous_reference(name):
     h = CONVERGED_STEP[name]
-    dev = deviations(name, h)
-    print(describe(name, h, dev))
-    assert within(dev, 0.01, compared_signals(name)), describe(name, h, dev)
+    dev, ok, report = compare(name, h, 0.01)
+    assert ok, report
     if name == "DecentralizedPIStateFeedback":
         # What sampling leaves of the road in x_b and phi (zero in continuous time).
         residual_x_b = np.max(np.abs(dev["data"]["x_b"]))
@@ -285,10 +293,8 @@ def test_closed_loop_converges_to_the_continuous_reference(name):
 @pytest.mark.parametrize("name", CONTROLLERS)
 def test_largest_usable_communication_step(name):
     h = USABLE_STEP[name]
-    dev = deviations(name, h)
-    print(describe(name, h, dev))
-    assert within(dev, 0.05, compared_signals(name)), describe(name, h, dev)
+    _, ok, report = compare(name, h, 0.05)
+    assert ok, report
     larger = GRID[GRID.index(h) + 1]
-    dev_larger = deviations(name, larger)
-    print(describe(name, larger, dev_larger))
-    assert not within(dev_larger, 0.05, compared_signals(name)), describe(name, larger, dev_larger)
+    _, ok_larger, report_larger = compare(name, larger, 0.05)
+    assert not ok_larger, report_larger

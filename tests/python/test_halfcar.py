@@ -261,35 +261,33 @@ def _fresh_trace(unzipdir, md, vr, params=None, t_end=5.0):
         free(s)
 
 
-def test_reset_then_rerun_equals_fresh_instance(unzipdir, md, vr):
+def _run_reset_rerun(unzipdir, md, vr, first_params=None):
+    """One instance: a run (with `first_params`), fmi2Reset, a run with the defaults; the outputs
+    of both runs, sampled like _fresh_trace."""
     outs = all_outputs(md)
-    fresh_t, fresh_y = _fresh_trace(unzipdir, md, vr)
     s = new_slave(unzipdir, md)
     try:
-        initialize(s, vr)
-        t1, y1 = run(s, vr, 0.0, 5.0, 1e-3, outputs=outs)
-        s.reset()
-        initialize(s, vr)
-        t2, y2 = run(s, vr, 0.0, 5.0, 1e-3, outputs=outs)
-    finally:
-        free(s)
-    assert np.array_equal(y1, fresh_y)
-    assert np.array_equal(y2, fresh_y), f"max difference {np.max(np.abs(y2 - fresh_y))}"
-
-
-def test_reset_restores_parameter_start_values(unzipdir, md, vr):
-    """fmi2Reset: 'the same state as if fmi2Instantiate would have been called'."""
-    outs = all_outputs(md)
-    fresh_t, fresh_y = _fresh_trace(unzipdir, md, vr)
-    s = new_slave(unzipdir, md)
-    try:
-        initialize(s, vr, {"bump_height": 0.05, "u1": 100.0})
+        initialize(s, vr, first_params)
         _, y1 = run(s, vr, 0.0, 5.0, 1e-3, outputs=outs)
         s.reset()
         initialize(s, vr)
         _, y2 = run(s, vr, 0.0, 5.0, 1e-3, outputs=outs)
     finally:
         free(s)
+    return y1, y2
+
+
+def test_reset_then_rerun_equals_fresh_instance(unzipdir, md, vr):
+    _, fresh_y = _fresh_trace(unzipdir, md, vr)
+    y1, y2 = _run_reset_rerun(unzipdir, md, vr)
+    assert np.array_equal(y1, fresh_y)
+    assert np.array_equal(y2, fresh_y), f"max difference {np.max(np.abs(y2 - fresh_y))}"
+
+
+def test_reset_restores_parameter_start_values(unzipdir, md, vr):
+    """fmi2Reset: 'the same state as if fmi2Instantiate would have been called'."""
+    _, fresh_y = _fresh_trace(unzipdir, md, vr)
+    y1, y2 = _run_reset_rerun(unzipdir, md, vr, {"bump_height": 0.05, "u1": 100.0})
     assert not np.array_equal(y1, fresh_y)
     assert np.array_equal(y2, fresh_y), f"max difference {np.max(np.abs(y2 - fresh_y))}"
 
