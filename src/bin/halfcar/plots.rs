@@ -4,6 +4,8 @@
 use super::report::file_stem;
 use super::Outcome;
 use halfcar_fmu::master::Trace;
+use plotters::chart::MeshStyle;
+use plotters::coord::ranged1d::ValueFormatter;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use std::path::Path;
@@ -69,6 +71,22 @@ fn tick(v: f64) -> String {
     if text == "-0" { "0".into() } else { text.to_string() }
 }
 
+/// Draws the mesh of a chart over time in the style of every plot here: the time axis' label,
+/// the font sizes and the grid lines. The caller sets what differs (the y label, its format).
+fn draw_mesh<X, Y>(mesh: &mut MeshStyle<'_, '_, X, Y, BitMapBackend<'_>>) -> Result<(), String>
+where
+    X: Ranged + ValueFormatter<X::ValueType>,
+    Y: Ranged + ValueFormatter<Y::ValueType>,
+{
+    mesh.x_desc("t (s)")
+        .label_style((FONT, 20))
+        .axis_desc_style((FONT, 22))
+        .light_line_style(WHITE)
+        .bold_line_style(RGBColor(225, 225, 225))
+        .draw()
+        .map_err(err)
+}
+
 /// One signal in one panel over [t0, t1], with its axis in a readable SI prefix.
 fn panel(
     area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
@@ -93,19 +111,14 @@ fn panel(
         .y_label_area_size(95)
         .build_cartesian_2d(t0..t1, lo..hi)
         .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("t (s)")
-        .y_desc(format!("{label} ({prefix}{unit})"))
-        .x_labels(8)
-        .y_labels(6)
-        .y_label_formatter(&|v| tick(*v))
-        .label_style((FONT, 20))
-        .axis_desc_style((FONT, 22))
-        .light_line_style(WHITE)
-        .bold_line_style(RGBColor(225, 225, 225))
-        .draw()
-        .map_err(err)?;
+    draw_mesh(
+        chart
+            .configure_mesh()
+            .y_desc(format!("{label} ({prefix}{unit})"))
+            .x_labels(8)
+            .y_labels(6)
+            .y_label_formatter(&|v| tick(*v)),
+    )?;
     chart.draw_series(LineSeries::new(points.iter().map(|(t, v)| (*t, v / scale)), color.stroke_width(2))).map_err(err)?;
     Ok(())
 }
@@ -207,17 +220,7 @@ fn overlay(runs: &[(&str, &Trace)], path: &Path, bump_time: f64) -> Result<(), S
             .y_label_area_size(100)
             .build_cartesian_2d(t_range.0..t_range.1, (floor..hi).log_scale())
             .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc("t (s)")
-            .y_desc(format!("{label} ({unit})"))
-            .y_label_formatter(&|v| format!("{v:.0e}"))
-            .label_style((FONT, 20))
-            .axis_desc_style((FONT, 22))
-            .light_line_style(WHITE)
-            .bold_line_style(RGBColor(225, 225, 225))
-            .draw()
-            .map_err(err)?;
+        draw_mesh(chart.configure_mesh().y_desc(format!("{label} ({unit})")).y_label_formatter(&|v| format!("{v:.0e}")))?;
         for (i, (_, points)) in series.iter().enumerate() {
             let color = COLORS[i % COLORS.len()];
             chart
