@@ -154,6 +154,15 @@ def read_reference(name: str) -> np.ndarray:
     return data
 
 
+def controller_reference(name: str) -> np.ndarray:
+    """The continuous closed-loop reference of a controller: tests/reference/controllers/<name>.csv
+    (PI/PID, designs.py) or tests/reference/hinf/<name>.csv (H-infinity, SLICOT)."""
+    for folder in ("controllers", "hinf"):
+        if (REFERENCE_DIR / folder / f"{name}.csv").is_file():
+            return read_reference(f"{folder}/{name}.csv")
+    raise AssertionError(f"no continuous reference for {name} in tests/reference/controllers or hinf")
+
+
 def max_error_vs_reference(t, y, ref_t, ref_y) -> tuple[float, float, float]:
     """(max |y - ref| at the reference sample times, peak |ref|, time of the max error).
 

@@ -7,7 +7,7 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
-from conftest import REPO, read_reference
+from conftest import REPO, controller_reference
 
 PLANT = "HalfCar"
 
@@ -51,7 +51,7 @@ def step_for(controller: str) -> float:
 
 def relative_deviation(time, data: dict, controller: str) -> dict:
     """Per signal: (max trace error, peak error), relative to the reference's peak over the run."""
-    ref = read_reference(f"controllers/{controller}.csv")
+    ref = controller_reference(controller)
     ref_t = ref["time"] - REFERENCE_BUMP_TIME + BUMP_TIME
     keep = (ref_t >= 0.0) & (ref_t <= time[-1] + 1e-12)
     out = {}

@@ -24,7 +24,7 @@ import pytest
 
 from fmpy.validation import validate_fmu
 
-from conftest import REFERENCE_DIR, assert_bad_call_refused, read_reference
+from conftest import REFERENCE_DIR, assert_bad_call_refused, controller_reference
 from cosim import closed_loop, load
 
 CONTROLLERS = [
@@ -41,11 +41,6 @@ CONTROLLERS = [
 # (test_hinf.py checks the H-infinity loops at 1e-5 s over the bump).
 HINF_CONTROLLERS = ["CentralizedHinf", "DecentralizedHinf"]
 ALL_CONTROLLERS = CONTROLLERS + HINF_CONTROLLERS
-
-
-def reference_csv(name: str) -> str:
-    """The continuous closed-loop reference of a controller, relative to tests/reference/."""
-    return f"hinf/{name}.csv" if name in HINF_CONTROLLERS else f"controllers/{name}.csv"
 
 
 GRID = [1e-5, 2e-5, 5e-5, 1e-4, 2e-4, 5e-4, 1e-3, 2e-3, 5e-3, 1e-2]
@@ -80,7 +75,7 @@ def deviations(name: str, h: float, t_end: float = 10.0, interpolate: bool = Fal
     """Per signal: (max trace error / reference peak, peak / reference peak - 1), at step h."""
     every = max(1, int(round(1e-3 / h)))
     time, data = closed_loop(name, h, t_end=t_end, every=every, interpolate=interpolate)
-    ref = read_reference(f"controllers/{name}.csv")
+    ref = controller_reference(name)
     keep = ref["time"] <= t_end + 1e-12
     result = {"diverged": data["diverged"], "data": data, "time": time}
     if data["diverged"]:

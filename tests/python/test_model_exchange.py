@@ -21,9 +21,9 @@ from scipy.integrate import solve_ivp
 from fmpy import simulate_fmu
 from fmpy.fmi2 import FMU2Model
 
-from conftest import CALLBACKS, read_reference, unique_name
+from conftest import CALLBACKS, controller_reference, read_reference, unique_name
 from cosim import load
-from test_controllers import ALL_CONTROLLERS, compared_signals, reference_csv
+from test_controllers import ALL_CONTROLLERS, compared_signals
 
 ME_TOLERANCE = 0.001   # 0.1 % of the peak
 
@@ -165,7 +165,7 @@ def closed_loop_model_exchange(controller_id: str, t_end: float = 10.0):
 @pytest.mark.parametrize("name", ALL_CONTROLLERS)
 def test_closed_loop_in_model_exchange_matches_the_continuous_reference(name):
     time, data = closed_loop_model_exchange(name)
-    ref = read_reference(reference_csv(name))
+    ref = controller_reference(name)
     for signal in compared_signals(name):
         error = peak_error(time, data[signal], ref["time"], ref[signal])
         print(f"{name} ME {signal}: max error {error:.2e} of peak")
