@@ -215,18 +215,15 @@ fn wrong_variables_and_types_are_refused() {
 }
 
 #[test]
-fn instantiate_refuses_a_wrong_guid_and_model_exchange() {
+fn instantiate_refuses_a_wrong_guid_and_every_model_offers_model_exchange() {
     let (fmu, log) = Fmu::try_new("{00000000-0000-0000-0000-000000000000}", fmi2CoSimulation);
     assert!(fmu.is_none());
     assert!(log.iter().any(|m| m.contains("GUID mismatch")), "{log:?}");
-    // HalfCar declares its states and offers Model Exchange; a model that declares none refuses it.
-    let (fmu, _) = Fmu::try_new(halfcar_fmu::generated::halfcar::INFO.guid, fmi2ModelExchange);
-    assert!(fmu.is_some());
-    let stateless = halfcar_fmu::models::MODELS.iter().find(|m| m.info.states.is_empty());
-    if let Some(entry) = stateless {
+    // Every model declares its states and offers Model Exchange.
+    for entry in halfcar_fmu::models::MODELS {
+        assert!(!entry.info.states.is_empty(), "{} declares no states", entry.info.model_identifier);
         let (fmu, log) = Fmu::try_new(entry.info.guid, fmi2ModelExchange);
-        assert!(fmu.is_none());
-        assert!(log.iter().any(|m| m.contains("does not support Model Exchange")), "{log:?}");
+        assert!(fmu.is_some(), "{}: {log:?}", entry.info.model_identifier);
     }
 }
 
