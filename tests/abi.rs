@@ -400,3 +400,19 @@ fn model_exchange_follows_its_state_machine_and_checks_its_arguments() {
         assert_eq!(fmi2Terminate(c), fmi2OK);
     }
 }
+
+#[test]
+fn derivative_variables_read_like_fmi2_get_derivatives() {
+    let fmu = Fmu::initialized(&[(vr::U1, 500.0)]);
+    fmu.run(0.0, 1e-3, 3010); // on the bump
+    let references: Vec<usize> = halfcar_fmu::generated::halfcar::INFO.derivatives.to_vec();
+    let derivative_values: Vec<f64> = references.iter().map(|r| fmu.real(*r)).collect();
+    // dx/dt of x_b is v_b, of v_b the body acceleration output a_b.
+    assert_eq!(derivative_values[6], fmu.real(vr::V_B));
+    assert_eq!(derivative_values[7], fmu.real(vr::A_B));
+    assert!(derivative_values[1].abs() > 1.0, "the front wheel accelerates on the bump");
+    // after the next step they follow the new state
+    assert_eq!(fmu.step(3.01, 1e-3), fmi2OK);
+    assert_ne!(fmu.real(references[1]), derivative_values[1]);
+    assert_eq!(fmu.real(references[6]), fmu.real(vr::V_B));
+}

@@ -160,6 +160,8 @@ pub struct Instance {
     model_ready: bool,
     /// Inputs, parameters or time changed since the outputs were last computed.
     outputs_dirty: bool,
+    /// The state and derivative variables hold the values of the current outputs.
+    state_values_fresh: bool,
     logger: Logger,
     logging_on_at_instantiation: bool,
     /// Strings handed out by fmi2GetString stay valid until the next call.
@@ -188,6 +190,7 @@ impl Instance {
             stop_time: None,
             model_ready: false,
             outputs_dirty: true,
+            state_values_fresh: false,
             logger: Logger { callbacks, instance_name, logging_on, categories_on },
             logging_on_at_instantiation: logging_on,
             string_buffer: Vec::new(),
@@ -357,20 +360,27 @@ impl Instance {
     fn refresh_outputs(&mut self) {
         if self.outputs_dirty && self.model_ready {
             self.model.update_outputs(self.time, &mut self.values);
-            let info = self.entry.info;
-            if !info.derivatives.is_empty() {
-                let states = self.model.states().to_vec();
-                let mut rates = vec![0.0; states.len()];
-                self.model.derivatives(self.time, &states, &self.values, &mut rates);
-                for ((state_vr, derivative_vr), (x, dx)) in
-                    info.states.iter().zip(info.derivatives).zip(states.iter().zip(&rates))
-                {
-                    self.values.set_real(*state_vr, *x);
-                    self.values.set_real(*derivative_vr, *dx);
-                }
-            }
             self.outputs_dirty = false;
+            self.state_values_fresh = false;
         }
+    }
+
+    /// The values of the state and derivative variables (Model Exchange's `x`, `der(x)`), computed
+    /// only when one of them is read: a co-simulation step does not pay for them.
+    fn refresh_state_values(&mut self) {
+        self.refresh_outputs();
+        let info = self.entry.info;
+        if self.state_values_fresh || !self.model_ready || info.derivatives.is_empty() {
+            return;
+        }
+        let states = self.model.states().to_vec();
+        let mut rates = vec![0.0; states.len()];
+        self.model.derivatives(self.time, &states, &self.values, &mut rates);
+        for ((state_vr, derivative_vr), (x, dx)) in info.states.iter().zip(info.derivatives).zip(states.iter().zip(&rates)) {
+            self.values.set_real(*state_vr, *x);
+            self.values.set_real(*derivative_vr, *dx);
+        }
+        self.state_values_fresh = true;
     }
 
     // ----- values -----
@@ -401,7 +411,14 @@ impl Instance {
             self.variable(*vr, expected)?;
         }
         self.build_model()?;
-        self.refresh_outputs();
+        let info = self.entry.info;
+        let wants_state_values =
+            vrs.iter().any(|vr| info.states.contains(&(*vr as usize)) || info.derivatives.contains(&(*vr as usize)));
+        if wants_state_values {
+            self.refresh_state_values();
+        } else {
+            self.refresh_outputs();
+        }
         for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
             let value = self.values.get(*vr as usize).and_then(&convert);
             *slot = value.ok_or_else(|| format!("value reference {vr} holds no {expected:?}"))?;
@@ -546,7 +563,7 @@ impl Instance {
     /// fmi2GetRealOutputDerivatives: first derivatives of outputs at the current point.
     pub fn get_output_derivatives(&mut self, vrs: &[fmi2ValueReference], orders: &[fmi2Integer], out: &mut [f64]) -> Result<(), String> {
         self.build_model()?;
-        self.refresh_outputs();
+        self.refresh_state_values();
         let info = self.entry.info;
         for ((vr, order), slot) in vrs.iter().zip(orders).zip(out.iter_mut()) {
             let variable = self.variable(*vr, VarType::Real)?;
