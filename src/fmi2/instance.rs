@@ -235,7 +235,8 @@ impl Instance {
     }
 
     /// A debug message in `category`, if debug logging is on for it.
-    pub fn log_debug(&self, category: &str, message: &str) {
+    /// `message` is only built when the category is switched on: a step pays nothing for it.
+    pub fn log_debug(&self, category: &str, message: impl FnOnce() -> String) {
         if !self.logger.logging_on {
             return;
         }
@@ -245,7 +246,7 @@ impl Instance {
             .zip(&self.logger.categories_on)
             .any(|(name, on)| *on && (*name == category || *name == "logAll"));
         if enabled {
-            self.logger.log(fmi2OK, category, message);
+            self.logger.log(fmi2OK, category, &message());
         }
     }
 
@@ -304,7 +305,7 @@ impl Instance {
 
     pub fn enter_initialization_mode(&mut self) -> Result<(), String> {
         self.life = LifeState::InitializationMode;
-        self.log_debug("logEvents", "entered initialization mode");
+        self.log_debug("logEvents", || "entered initialization mode".into());
         Ok(())
     }
 
@@ -322,13 +323,13 @@ impl Instance {
             Kind::CoSimulation => LifeState::StepComplete,
             Kind::ModelExchange => LifeState::EventMode,
         };
-        self.log_debug("logEvents", &format!("initialized at t = {}", self.time));
+        self.log_debug("logEvents", || format!("initialized at t = {}", self.time));
         Ok(())
     }
 
     pub fn terminate(&mut self) -> Result<(), String> {
         self.life = LifeState::Terminated;
-        self.log_debug("logEvents", &format!("terminated at t = {}", self.time));
+        self.log_debug("logEvents", || format!("terminated at t = {}", self.time));
         Ok(())
     }
 
@@ -344,7 +345,7 @@ impl Instance {
         let on = self.logging_on_at_instantiation;
         self.logger.logging_on = on;
         self.logger.categories_on.iter_mut().for_each(|c| *c = on);
-        self.log_debug("logEvents", "reset");
+        self.log_debug("logEvents", || "reset".into());
         Ok(())
     }
 
@@ -522,16 +523,10 @@ impl Instance {
             self.life = LifeState::Error;
             return Err(format!("the step from t = {current_time} failed: {e}"));
         }
-        // Inputs with a derivative follow their ramp: at the new point they hold u + du/dt h.
-        for vr in 0..self.values.len() {
-            let rate = self.values.rate(vr);
-            if rate != 0.0 {
-                self.values.set_real(vr, self.values.real(vr) + rate * step);
-            }
-        }
+        self.values.advance_ramps(step);
         self.time = current_time + step;
         self.outputs_dirty = true;
-        self.log_debug("logAll", &format!("stepped to t = {}", self.time));
+        self.log_debug("logAll", || format!("stepped to t = {}", self.time));
         Ok(())
     }
 

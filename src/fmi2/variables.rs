@@ -174,6 +174,15 @@ impl Values {
         }
     }
 
+    /// Moves every ramped input along its ramp by `step` (u + du/dt h at the next point).
+    pub fn advance_ramps(&mut self, step: f64) {
+        for (slot, rate) in self.slots.iter_mut().zip(&self.rates) {
+            if let (Value::Real(value), true) = (slot, *rate != 0.0) {
+                *value += rate * step;
+            }
+        }
+    }
+
     pub fn rates(&self) -> &[f64] {
         &self.rates
     }

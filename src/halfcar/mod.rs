@@ -186,9 +186,7 @@ impl Model for HalfCarModel {
 
     /// The next time a wheel gets on or off the bump (a time event for Model Exchange).
     fn next_time_event(&self, time: f64) -> Option<f64> {
-        let bump = &self.plant.as_ref()?.bump;
-        [bump.front.start, bump.front.end(), bump.rear.start, bump.rear.end()]
-            .into_iter()
+        self.plant.as_ref()?.bump.breakpoints().into_iter()
             .filter(|t| *t > time)
             .min_by(f64::total_cmp)
     }

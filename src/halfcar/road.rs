@@ -71,9 +71,15 @@ impl RoadBump {
         }
     }
 
-    /// Times inside (from, to) where the road input changes form: a step must be split there.
+    /// When a wheel gets on or off the bump: where the road input changes form.
+    pub fn breakpoints(&self) -> [f64; 4] {
+        [self.front.start, self.front.end(), self.rear.start, self.rear.end()]
+    }
+
+    /// Breakpoints inside (from, to): a step must be split there.
     pub fn breakpoints_within(&self, from: f64, to: f64) -> Vec<f64> {
-        let mut points: Vec<f64> = [self.front.start, self.front.end(), self.rear.start, self.rear.end()]
+        let mut points: Vec<f64> = self
+            .breakpoints()
             .into_iter()
             .filter(|t| *t > from && *t < to)
             .collect();
