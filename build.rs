@@ -9,11 +9,18 @@
 //!      structs; its GUID is a hash of its own text, so it changes whenever the interface does;
 //!    - the FMU's documentation page (build/documentation.rs);
 //!    - its resources, the files of `src/interface/resources/<Id>/` (packaged as `resources/`).
-//! 2. In a release build (and not inside the nested build), the FMU library is built once as a
-//!    cdylib by a nested cargo build (build/packaging.rs), zipped into `fmu/<Id>.fmu` per model,
-//!    and the C header of the ABI is written to `fmu/include/halfcar_fmi2.h` (cbindgen).
+//! 2. In a release build of the root package, the FMU library (src/lib.rs without the master), which
+//!    cargo has compiled as a static library by then (the member package `library/` is a
+//!    build-dependency of this one), is linked into one shared object (build/packaging.rs: with zig
+//!    against glibc 2.17 where zig is found, else with `cc` and a cargo warning), zipped into
+//!    `fmu/<Id>.fmu` per model, and the C header of the ABI is written to
+//!    `fmu/include/halfcar_fmi2.h` (cbindgen).
 //! 3. Right after, build/ssp.rs writes the SSP 1.0 closed loop `ssp/<Controller>Loop.ssp` of the
 //!    plant with every controller, from the FMUs just packaged.
+//!
+//! The ModelStructure's dependencies are measured on the models themselves (build/model_structure.rs:
+//! the FMU library is a build-dependency, so this script can run it). The member package `library/`
+//! generates its own copy of the tables with library/build.rs.
 
 use std::env;
 use std::fs;
@@ -39,6 +46,8 @@ mod documentation;
 mod flat;
 #[path = "build/model_description.rs"]
 mod model_description;
+#[path = "build/model_structure.rs"]
+mod model_structure;
 #[path = "build/packaging.rs"]
 mod packaging;
 #[path = "build/rust_tables.rs"]
@@ -49,29 +58,25 @@ mod ssp;
 fn main() {
     let manifest_dir = PathBuf::from(env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
     let out_dir = PathBuf::from(env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
-    println!("cargo:rerun-if-changed=src/interface");
-    println!("cargo:rerun-if-changed=build.rs");
-    println!("cargo:rerun-if-changed=build");
-    println!("cargo:rerun-if-env-changed={}", packaging::NESTED_GUARD);
+    for watched in ["src/interface", "build.rs", "build"] {
+        println!("cargo:rerun-if-changed={}", manifest_dir.join(watched).display());
+    }
 
     let version = env::var("CARGO_PKG_VERSION").unwrap_or_default();
-    let fmus: Vec<flat::FlatFmu> = interface::fmus::ALL.iter().map(|fmu| flat::flatten(fmu)).collect();
-    let descriptions: Vec<model_description::ModelDescriptionXml> =
-        fmus.iter().map(|fmu| model_description::model_description(fmu, &version)).collect();
-    let blocks = flat::blocks_by_name(&fmus);
-    let guids: Vec<&str> = descriptions.iter().map(|d| d.guid.as_str()).collect();
-    let tables = rust_tables::rust_tables(&fmus, &guids, &blocks);
-    packaging::write_if_changed(&out_dir.join("model_tables.rs"), tables.as_bytes());
+    packaging::write_if_changed(&out_dir.join("model_tables.rs"), rust_tables::generate(&version).as_bytes());
 
-    let nested = env::var_os(packaging::NESTED_GUARD).is_some();
     let release = env::var("PROFILE").map(|p| p == "release").unwrap_or(false);
-    if nested || !release {
+    if !release {
         return;
     }
-    println!("cargo:rerun-if-changed=src");
-    println!("cargo:rerun-if-changed=Cargo.toml");
-    println!("cargo:rerun-if-changed=Cargo.lock");
-    let library = packaging::build_fmu_library(&manifest_dir);
+    let fmus: Vec<flat::FlatFmu> = interface::fmus::ALL.iter().map(|fmu| flat::flatten(fmu)).collect();
+    let descriptions: Vec<model_description::ModelDescriptionXml> = fmus
+        .iter()
+        .map(|fmu| model_description::model_description(fmu, &version, Some(&model_structure::measure(fmu))))
+        .collect();
+    // The static library is a build-dependency: cargo reruns this script whenever it is rebuilt.
+    let archive = packaging::static_library();
+    let library = packaging::link_fmu_library(&manifest_dir, &archive, &out_dir);
     let binary = fs::read(&library).unwrap_or_else(|e| panic!("{}: {e}", library.display()));
     let fmu_dir = manifest_dir.join("fmu");
     fs::create_dir_all(&fmu_dir).unwrap_or_else(|e| panic!("{}: {e}", fmu_dir.display()));

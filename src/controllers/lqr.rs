@@ -1,9 +1,8 @@
 //! The LQR FMU (DESIGNS.md section 8): u = -K x + N r, K the LQR gain of the ride cost weighted by
 //! Bryson's rule, N the reference feedforward; no controller states.
 
-use super::{closed_loop_report, plant_of, LtiControllerModel};
+use super::{closed_loop_report, plant_of, Design, LtiControllerModel};
 use crate::design::lqr::{design as lqr, RideBounds};
-use crate::design::Controller;
 use crate::fmi2::variables::Values;
 use crate::generated::blocks::{LqrGains, ReferenceFeedforward};
 use crate::generated::lqr as vr;
@@ -23,7 +22,7 @@ pub fn feedforward_block(n: &DMatrix<f64>) -> ReferenceFeedforward {
     ReferenceFeedforward { n_11: n[(0, 0)], n_12: n[(0, 1)], n_21: n[(1, 0)], n_22: n[(1, 1)] }
 }
 
-fn design(values: &mut Values) -> Result<Controller, String> {
+fn design(values: &mut Values) -> Result<Design, String> {
     let parameters = vr::plant_parameters(values);
     let plant = plant_of(&parameters)?;
     let knobs = vr::lqr_design(values);
@@ -59,5 +58,5 @@ fn design(values: &mut Values) -> Result<Controller, String> {
     );
     vr::set_reference_feedforward(values, &feedforward_block(&d.feedforward));
     vr::set_closed_loop_report(values, &closed_loop_report(&parameters, &plant, &d.controller)?);
-    Ok(d.controller)
+    Ok(Design { controller: d.controller, plant, parameters })
 }

@@ -2,9 +2,9 @@
 //! plus the reference feedforward N r; no controller states.
 
 use super::lqr::feedforward_block;
-use super::{closed_loop_report, plant_of, LtiControllerModel};
+use super::{closed_loop_report, plant_of, Design, LtiControllerModel};
 use crate::design::skyhook::{design as skyhook, gains};
-use crate::design::{static_feedback, Controller};
+use crate::design::static_feedback;
 use crate::fmi2::variables::Values;
 use crate::generated::blocks::SkyhookGains;
 use crate::generated::skyhook as vr;
@@ -17,7 +17,7 @@ pub fn new_model() -> Box<dyn Model> {
     Box::new(LtiControllerModel::new(design, INPUTS, [vr::U1, vr::U2]))
 }
 
-fn design(values: &mut Values) -> Result<Controller, String> {
+fn design(values: &mut Values) -> Result<Design, String> {
     let parameters = vr::plant_parameters(values);
     let plant = plant_of(&parameters)?;
     let g = gains(&parameters, vr::skyhook_design(values).zeta_sky)?;
@@ -25,5 +25,5 @@ fn design(values: &mut Values) -> Result<Controller, String> {
     vr::set_skyhook_gains(values, &SkyhookGains { c_sky_front: g.front, c_sky_rear: g.rear });
     vr::set_reference_feedforward(values, &feedforward_block(&static_feedback::feedforward(&controller)));
     vr::set_closed_loop_report(values, &closed_loop_report(&parameters, &plant, &controller)?);
-    Ok(controller)
+    Ok(Design { controller, plant, parameters })
 }

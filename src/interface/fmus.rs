@@ -385,8 +385,15 @@ const STATE_FEEDBACK_GAINS: Block = Block {
     ],
 };
 
-const STATE_FEEDBACK_FORCES: Block =
-    Block { rust_name: ACTUATOR_FORCES, variables: &actuator_forces(Dependencies::AllInputs, Dependencies::AllInputs) };
+/// u = (B*)^-1 (-B-bar x + v) (eq. 13): the front force feeds back the front wheel's states, the rear
+/// force the rear wheel's, both the body's and both channels' references.
+const STATE_FEEDBACK_FORCES: Block = Block {
+    rust_name: ACTUATOR_FORCES,
+    variables: &actuator_forces(
+        Dependencies::Inputs(&["x_f", "v_f", "phi", "phi_dot", "x_b", "v_b", "x_b_ref", "phi_ref"]),
+        Dependencies::Inputs(&["x_r", "v_r", "phi", "phi_dot", "x_b", "v_b", "x_b_ref", "phi_ref"]),
+    ),
+};
 
 pub const DECENTRALIZED_PI_STATE_FEEDBACK: Fmu = Fmu {
     model_identifier: "DecentralizedPIStateFeedback",
@@ -731,6 +738,11 @@ const LQR_GAINS: Block = Block {
     ],
 };
 
+/// A force from every input: full-state and body-velocity feedback with the reference feedforward,
+/// and the sampled UKF-STC, whose first sample (at the first communication point) reads every input.
+const FORCES_FROM_ALL_INPUTS: Block =
+    Block { rust_name: ACTUATOR_FORCES, variables: &actuator_forces(Dependencies::AllInputs, Dependencies::AllInputs) };
+
 pub const LQR: Fmu = Fmu {
     model_identifier: "LQR",
     model_exchange: true,
@@ -741,7 +753,7 @@ pub const LQR: Fmu = Fmu {
         Part::Block(&PLANT_PARAMETERS),
         Part::Block(&MEASURED_STATES),
         Part::Block(&REFERENCES),
-        Part::Block(&STATE_FEEDBACK_FORCES),
+        Part::Block(&FORCES_FROM_ALL_INPUTS),
         Part::Block(&LQR_GAINS),
         Part::Block(&REFERENCE_FEEDFORWARD),
         Part::Block(&CLOSED_LOOP_REPORT),
@@ -777,7 +789,7 @@ pub const SKYHOOK: Fmu = Fmu {
         Part::Block(&PLANT_PARAMETERS),
         Part::Block(&BODY_VELOCITIES),
         Part::Block(&REFERENCES),
-        Part::Block(&STATE_FEEDBACK_FORCES),
+        Part::Block(&FORCES_FROM_ALL_INPUTS),
         Part::Block(&SKYHOOK_GAINS),
         Part::Block(&REFERENCE_FEEDFORWARD),
         Part::Block(&CLOSED_LOOP_REPORT),
@@ -876,7 +888,7 @@ pub const UKF_STC: Fmu = Fmu {
         Part::Block(&MEASURED_OUTPUTS),
         Part::Block(&SUSPENSION_DEFLECTIONS),
         Part::Block(&REFERENCES),
-        Part::Block(&STATE_FEEDBACK_FORCES),
+        Part::Block(&FORCES_FROM_ALL_INPUTS),
         Part::Block(&UKF_STC_GAINS),
         Part::Block(&UKF_STC_REPORT),
     ],

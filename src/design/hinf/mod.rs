@@ -43,7 +43,6 @@ pub struct Weight {
 }
 
 impl Weight {
-
     /// Skogestad's performance weight ((s / M^(1/n) + omega_B) / (s + omega_B A^(1/n)))^n:
     /// |w| -> 1/M at high frequency (|S| <= gamma M there), 1/A at s = 0, crossing 1 near
     /// omega_B. Eq. (10) is M = 15, A = 1e-4, omega_B = 4.643 rad/s, n = 3.
