@@ -2,8 +2,8 @@
 //! (the member package `library/`, a build-dependency) is linked into this build script, so each
 //! model is built at its default parameters and every continuous state and every input is
 //! perturbed in turn from rest (FMI 2.0 section 2.2.8: the knowns of continuous-time mode). The
-//! models are linear in states and inputs and, at rest before the bump, every output and state
-//! derivative is 0, so a perturbed unknown is exactly its coefficient times the perturbation. A
+//! models are affine in states and inputs before the bump, so the change of a perturbed unknown
+//! from rest is exactly its coefficient times the perturbation. A
 //! dependency is a coefficient above [`NEGLIGIBLE`] of the unknown's largest: a design's matrix
 //! products leave entries of rounding size where the algebra gives 0 (1e-16 of their neighbours).
 //! tests/python/test_model_structure.py measures the same through the packaged binary's C ABI
@@ -57,12 +57,14 @@ pub fn measure(fmu: &FlatFmu) -> Structure {
     let x0 = vec![0.0; info.states.len()];
     let outputs = fmu.with_causality(Causality::Output);
     let base = evaluate(model.as_mut(), &mut values, &x0, &outputs, info.derivatives);
-    assert!(base.iter().all(|(_, v)| *v == 0.0), "{id}: not at rest before the bump");
-    // coefficients[k]: (known, coefficient) of unknown k, for every known.
+    assert!(base.iter().all(|(_, v)| v.is_finite()), "{id}: not finite at rest before the bump");
+    // coefficients[k]: (known, coefficient) of unknown k, for every known. The models are affine
+    // (an output such as a total tyre force has the static load as its constant): a coefficient is
+    // the change from rest.
     let mut coefficients: Vec<Vec<(usize, f64)>> = vec![Vec::new(); base.len()];
     let mut record = |known: usize, moved: Vec<(usize, f64)>| {
-        for (slot, (_, value)) in coefficients.iter_mut().zip(moved) {
-            slot.push((known, value));
+        for ((slot, (_, value)), (_, at_rest)) in coefficients.iter_mut().zip(moved).zip(&base) {
+            slot.push((known, value - at_rest));
         }
     };
     for (i, state_vr) in info.states.iter().enumerate() {

@@ -23,7 +23,6 @@ pub mod lti;
 pub mod master;
 pub mod model;
 pub mod models;
-pub mod physical;
 pub mod pwa;
 pub mod road;
 pub mod state_space;

@@ -13,12 +13,19 @@
 //!
 //! **Switching instants.** On an interval [a, a + tau] with p = sigma g_j (sigma = +1 where
 //! bit j is set, -1 where it is not, so p >= 0 on the current side) the exact trajectory gives p
-//! and p' = sigma h_j F z at both ends, and the entrywise-absolute exponential series bounds p'':
+//! and p' = sigma h_j F z at both ends, and a bound K_j of the rows h_j F^2 e^{F s} over the
+//! step bounds p'' (entrywise: |e^{F d}| <= e^{|F| d}, so splitting [0, tau] into pieces of
+//! length d, ||F|| d <= 1/2, and taking the entrywise maximum over the pieces' starts s_i = i d):
 //!
 //! ```text
-//! |p''(s)| = |h_j F^2 e^{F s} z(a)| <= |h_j F^2| e^{|F| tau} |z(a)| = M_j      (0 <= s <= tau)
+//! K_j = max_i |h_j F^2 e^{F s_i}| e^{|F| d}        (cached per mode, valid for any tau' <= tau)
+//! |p''(s)| = |h_j F^2 e^{F s} z(a)| <= K_j |z(a)| = M_j      (0 <= s <= tau)
 //! p(s) >= max(p(a) + p'(a) s - M_j s^2/2,  p(b) - p'(b) (tau - s) - M_j (tau - s)^2/2)
 //! ```
+//!
+//! (Where ||F|| tau <= 2 the direct series of e^{|F| tau} is used too, and the smaller bound
+//! kept.) Unlike |h_j F^2| e^{|F| tau}, K_j does not grow with the stiffness of decaying modes,
+//! so a step far from every surface is certified at once.
 //!
 //! An interval on which that lower bound stays >= 0 is certified free of crossings of surface j.
 //! An interval that is neither certified nor ends on the other side is bisected (the halves'
@@ -60,8 +67,11 @@ const SERIES_REACH: f64 = 2.0;
 const CHAINED_SERIES: f64 = 8.0;
 /// Newton/bisection iterations refining one crossing.
 const MAX_REFINEMENTS: usize = 200;
-/// Relative margin on the bound computed through a matrix exponential (its rounding).
+/// Relative margin on the bound computed through matrix exponentials (their rounding).
 const BOUND_MARGIN: f64 = 1e-9;
+/// Most pieces the curvature bound K splits a step into (beyond, the pieces get longer and the
+/// bound looser, never wrong).
+const MAX_BOUND_PIECES: f64 = 4096.0;
 
 /// One mode's dynamics: x' = a x + g w, w' = s w.
 #[derive(Clone, Debug, PartialEq)]
@@ -143,6 +153,8 @@ struct ModeData {
     h: DMatrix<f64>,
     /// [h; h F]: the indicators and their derivatives in one product.
     hd: DMatrix<f64>,
+    /// h F^2.
+    hf2: DMatrix<f64>,
     /// |h F^2|, entrywise.
     hf2_abs: DMatrix<f64>,
     /// |F|, entrywise.
@@ -151,11 +163,17 @@ struct ModeData {
     f_norm: f64,
 }
 
-/// The exact step over one length: [Phi | Gamma], and the rows |h F^2| e^{|F| tau}.
+/// The exact step over one length: [Phi | Gamma].
 #[derive(Debug)]
 struct Transition {
     top: DMatrix<f64>,
-    bound: DMatrix<f64>,
+}
+
+/// The curvature bound K of a (mode, phase) (module docs), valid over any length up to `tau`.
+#[derive(Debug)]
+struct CurvatureBound {
+    tau: f64,
+    rows: DMatrix<f64>,
 }
 
 /// A small cache with round-robin eviction.
@@ -188,6 +206,14 @@ impl<K: PartialEq + Copy, V: Clone> Cache<K, V> {
         self.entries.clear();
         self.next = 0;
     }
+
+    /// Drops the entry of `key` (before a replacement is inserted).
+    fn retain_key(&mut self, key: K) {
+        if let Some(index) = self.entries.iter().position(|(k, _)| *k == key) {
+            self.entries.remove(index);
+            self.next = 0;
+        }
+    }
 }
 
 /// A point of the exact trajectory.
@@ -203,6 +229,7 @@ pub struct PwaStepper {
     settings: PwaSettings,
     modes: Cache<(Mode, u64), Arc<ModeData>>,
     transitions: Cache<(Mode, u64, u64), Arc<Transition>>,
+    bounds: Cache<(Mode, u64), Arc<CurvatureBound>>,
 }
 
 /// The side of a surface at a point: the mode-bit rule of the module docs.
@@ -270,6 +297,7 @@ impl ModeData {
                 f: empty.clone(),
                 h: empty.clone(),
                 hd: empty.clone(),
+                hf2: empty.clone(),
                 hf2_abs: empty.clone(),
                 f_abs: empty,
                 f_norm: 0.0,
@@ -284,13 +312,14 @@ impl ModeData {
             return Err(format!("the indicator rows are {:?}, the system needs {:?}", h.shape(), (k, n + m)));
         }
         let hf = &h * &f;
-        let hf2_abs = (&hf * &f).abs();
+        let hf2 = &hf * &f;
+        let hf2_abs = hf2.abs();
         let mut hd = DMatrix::zeros(2 * k, n + m);
         hd.rows_mut(0, k).copy_from(&h);
         hd.rows_mut(k, k).copy_from(&hf);
         let f_abs = f.abs();
         let f_norm = f_abs.row_iter().map(|row| row.sum()).fold(0.0, f64::max);
-        Ok(ModeData { dynamics, f, h, hd, hf2_abs, f_abs, f_norm })
+        Ok(ModeData { dynamics, f, h, hd, hf2, hf2_abs, f_abs, f_norm })
     }
 
     /// M_j over [0, s] from |z(0)| by the series of e^{|F| s}, with its tail bounded in norm.
@@ -310,6 +339,21 @@ impl ModeData {
         let r = self.f_norm * s / (k + 1) as f64;
         sum.add_scalar_mut(if r < 1.0 { term.amax() * r / (1.0 - r) } else { f64::INFINITY });
         &self.hf2_abs * sum
+    }
+
+    /// M over an interval of length `width` (at most the curvature bound's) starting at z: K |z|.
+    fn bound_over(&self, curvature: &CurvatureBound, z: &DVector<f64>) -> DVector<f64> {
+        &curvature.rows * z.abs()
+    }
+
+    /// The smaller of `bound` and the direct series bound over `width`, where that applies.
+    fn tighter(&self, bound: &DVector<f64>, z: &DVector<f64>, width: f64) -> Option<DVector<f64>> {
+        if self.f_norm * width > SERIES_REACH {
+            return None;
+        }
+        let mut tighter = self.series_bound(&z.abs(), width);
+        tighter.zip_apply(bound, |s, m| *s = s.min(m));
+        Some(tighter)
     }
 
     /// x at s (either sign) from z: chained series when that is cheaper, else an exponential.
@@ -379,7 +423,7 @@ fn record(events: &mut Vec<Event>, time: f64, old: Mode, new: Mode, count: usize
 impl PwaStepper {
     pub fn new(settings: PwaSettings) -> Result<PwaStepper, String> {
         settings.validate()?;
-        Ok(PwaStepper { settings, modes: Cache::new(16), transitions: Cache::new(64) })
+        Ok(PwaStepper { settings, modes: Cache::new(16), transitions: Cache::new(256), bounds: Cache::new(16) })
     }
 
     pub fn settings(&self) -> &PwaSettings {
@@ -390,6 +434,7 @@ impl PwaStepper {
     pub fn clear(&mut self) {
         self.modes.clear();
         self.transitions.clear();
+        self.bounds.clear();
     }
 
     fn mode_data<S: PiecewiseAffine + ?Sized>(
@@ -413,14 +458,33 @@ impl PwaStepper {
         }
         let d = &data.dynamics;
         let top = exosystem_transition(&d.a, &d.g, &d.s, tau);
-        let bound = if data.h.nrows() > 0 {
-            (&data.hf2_abs * (&data.f_abs * tau).exp()) * (1.0 + BOUND_MARGIN)
-        } else {
-            DMatrix::zeros(0, 0)
-        };
-        let transition = Arc::new(Transition { top, bound });
+        let transition = Arc::new(Transition { top });
         self.transitions.insert(key, transition.clone());
         transition
+    }
+
+    /// The curvature bound K of (mode, phase) over lengths up to `tau` (module docs): the cached
+    /// one if it covers `tau`, else a new one.
+    fn curvature(&mut self, data: &ModeData, mode: Mode, phase: u64, tau: f64) -> Arc<CurvatureBound> {
+        if let Some(bound) = self.bounds.get((mode, phase)) {
+            if tau <= bound.tau {
+                return bound;
+            }
+        }
+        let pieces = (2.0 * data.f_norm * tau).ceil().clamp(1.0, MAX_BOUND_PIECES);
+        let piece = tau / pieces;
+        let advance = (&data.f * piece).exp();
+        let mut row = data.hf2.clone();
+        let mut largest = row.abs();
+        for _ in 1..pieces as usize {
+            row = &row * &advance;
+            largest.zip_apply(&row, |m, r| *m = m.max(r.abs()));
+        }
+        let rows = (largest * (&data.f_abs * piece).exp()) * (1.0 + BOUND_MARGIN);
+        let bound = Arc::new(CurvatureBound { tau, rows });
+        self.bounds.retain_key((mode, phase));
+        self.bounds.insert((mode, phase), bound.clone());
+        bound
     }
 
     /// Advances x (and the mode) exactly from `time` to `time + step`, splitting at the
@@ -506,15 +570,23 @@ impl PwaStepper {
                 // An unsplit step has exactly the step's length ((t + h) - t need not be h), as
                 // in the linear plant's stepping, so a fixed step hits the cache and both agree.
                 let tau = if cuts.len() == 2 && start == time { step } else { to - start };
-                let transition = self.transition(&data, mode, phase, tau);
-                let x_end = apply_transition(&transition.top, &xv, &w);
+                let cached = self.transitions.get((mode, phase, tau.to_bits())).is_some();
+                let x_end = if count == 0 || tau == step || cached {
+                    let transition = self.transition(&data, mode, phase, tau);
+                    apply_transition(&transition.top, &xv, &w)
+                } else {
+                    // a restart or a split segment: a length of its own, not worth an exponential
+                    self.compose(&data, mode, phase, exo, start, to, step, &xv)
+                };
                 if count == 0 {
                     xv = x_end;
                     break;
                 }
                 let a = Point { time: start, z: stack(xv.as_slice(), &w) };
                 let b = Point { time: to, z: stack(x_end.as_slice(), &exo.value(to)) };
-                match self.first_switch(&data, &transition, mode, phase, exo, a, b, start_sides.take())? {
+                // over the whole step, so that later steps and restarts in this mode reuse it
+                let curvature = self.curvature(&data, mode, phase, tau.max(step));
+                match self.first_switch(&data, &curvature, mode, phase, step, exo, a, b, start_sides.take())? {
                     None => {
                         xv = x_end;
                         break;
@@ -538,6 +610,44 @@ impl PwaStepper {
             return Err("the state became non-finite".into());
         }
         Ok((xv, mode))
+    }
+
+    /// x at `to` from x at `start` (to - start <= step) by the cached transitions of the halves
+    /// step/2, step/4, ... down to where the series is cheap, then the series for the rest: each
+    /// piece exact, w reset from its closed form at each piece's start.
+    #[allow(clippy::too_many_arguments)]
+    fn compose<E: Exosystem + ?Sized>(
+        &mut self,
+        data: &ModeData,
+        mode: Mode,
+        phase: u64,
+        exo: &E,
+        start: f64,
+        to: f64,
+        step: f64,
+        x: &DVector<f64>,
+    ) -> DVector<f64> {
+        let n = x.len();
+        let mut x = x.clone();
+        let mut t = start;
+        let mut piece = step;
+        loop {
+            piece *= 0.5;
+            if data.f_norm * piece <= SERIES_REACH || piece.is_nan() {
+                break;
+            }
+            if to - t >= piece {
+                let transition = self.transition(data, mode, phase, piece);
+                x = apply_transition(&transition.top, &x, &exo.value(t));
+                t += piece;
+            }
+        }
+        let rest = to - t;
+        if rest != 0.0 {
+            x = data.flow(&stack(x.as_slice(), &exo.value(t)), rest);
+        }
+        debug_assert_eq!(x.len(), n);
+        x
     }
 
     fn chatter_message<S: PiecewiseAffine + ?Sized>(&self, system: &S, from: f64, to: f64, events: &[Event]) -> String {
@@ -567,9 +677,10 @@ impl PwaStepper {
     fn first_switch<E: Exosystem + ?Sized>(
         &mut self,
         data: &ModeData,
-        top: &Transition,
+        curvature: &CurvatureBound,
         mode: Mode,
         phase: u64,
+        step: f64,
         exo: &E,
         a: Point,
         b: Point,
@@ -579,12 +690,11 @@ impl PwaStepper {
         let n = data.dynamics.a.nrows();
         let k = data.h.nrows();
         let width = b.time - a.time;
-        let top_bound = &top.bound * a.z.abs();
         let mut a_sides = a_sides;
-        // intervals still to examine, the earliest last: (start, end, length, bound over it)
-        let mut pending = vec![(a, b, width, Some(top_bound))];
+        // intervals still to examine, the earliest last: (start, end, length)
+        let mut pending = vec![(a, b, width)];
         let mut examined = 0;
-        while let Some((a, b, width, bound)) = pending.pop() {
+        while let Some((a, b, width)) = pending.pop() {
             examined += 1;
             if examined > MAX_SEARCH_INTERVALS {
                 return Err(format!(
@@ -593,10 +703,7 @@ impl PwaStepper {
                     a.time, b.time
                 ));
             }
-            let bound = match bound {
-                Some(bound) => bound,
-                None => self.bound_over(data, mode, phase, &a.z, width),
-            };
+            let mut bound = data.bound_over(curvature, &a.z);
             let sa = a_sides.take().unwrap_or_else(|| &data.hd * &a.z);
             let sb = &data.hd * &b.z;
             let (ga, da) = (sa.rows(0, k), sa.rows(k, k));
@@ -604,6 +711,7 @@ impl PwaStepper {
             let mut active = 0;
             let mut changed = None;
             let mut any_changed = false;
+            let mut tightened = false;
             for j in 0..ga.len() {
                 let on = bit(mode, j);
                 let sigma = if on { 1.0 } else { -1.0 };
@@ -613,12 +721,25 @@ impl PwaStepper {
                     changed = Some(j);
                     continue;
                 }
-                let low = lower_bound(sigma * ga[j], sigma * da[j], sigma * gb[j], sigma * db[j], bound[j], width);
-                // a NaN bound (an overflowing e^{|F| tau}) certifies nothing
-                let certified = low >= 0.0;
-                if !certified {
-                    active += 1;
+                let certified = |bound: &DVector<f64>| {
+                    let low = lower_bound(sigma * ga[j], sigma * da[j], sigma * gb[j], sigma * db[j], bound[j], width);
+                    // a NaN bound (an overflowing exponential) certifies nothing
+                    low >= 0.0
+                };
+                if certified(&bound) {
+                    continue;
                 }
+                // the direct series over a short interval may be tighter: computed once, if needed
+                if !tightened {
+                    tightened = true;
+                    if let Some(tighter) = data.tighter(&bound, &a.z, width) {
+                        bound = tighter;
+                    }
+                    if certified(&bound) {
+                        continue;
+                    }
+                }
+                active += 1;
             }
             if active == 0 {
                 continue;
@@ -632,7 +753,8 @@ impl PwaStepper {
             if let (1, Some(j)) = (active, changed) {
                 let (d0, d1) = (da[j], db[j]);
                 if d0 * d1 > 0.0 && d0.abs() + d1.abs() > bound[j] * width {
-                    return Ok(Some(self.refine(data, exo, j, bit(mode, j), &a, &b, width)));
+                    let point = self.refine(data, mode, phase, step, exo, j, bit(mode, j), &a, &b, width);
+                    return Ok(Some(point));
                 }
             }
             let half = 0.5 * width;
@@ -644,19 +766,10 @@ impl PwaStepper {
                 &transition.top * &a.z
             };
             let mid = Point { time: mid_time, z: stack(x_mid.as_slice(), &exo.value(mid_time)) };
-            pending.push((mid.clone(), b, half, None));
-            pending.push((a, mid, half, None));
+            pending.push((mid.clone(), b, half));
+            pending.push((a, mid, half));
         }
         Ok(None)
-    }
-
-    /// M over an interval of length `width` starting at z.
-    fn bound_over(&mut self, data: &ModeData, mode: Mode, phase: u64, z: &DVector<f64>, width: f64) -> DVector<f64> {
-        if data.f_norm * width <= SERIES_REACH {
-            data.series_bound(&z.abs(), width)
-        } else {
-            &self.transition(data, mode, phase, width).bound * z.abs()
-        }
     }
 
     /// The single crossing of surface `j` in [a, a + width], to a bracket of `time_tolerance`:
@@ -665,6 +778,9 @@ impl PwaStepper {
     fn refine<E: Exosystem + ?Sized>(
         &mut self,
         data: &ModeData,
+        mode: Mode,
+        phase: u64,
+        step: f64,
         exo: &E,
         j: usize,
         on: bool,
@@ -691,10 +807,17 @@ impl PwaStepper {
             if !(s > lo && s < hi) {
                 s = 0.5 * (lo + hi);
             }
-            // the exact state at a + s, from the nearer end of the bracket (the flow runs
-            // backwards as exactly as forwards)
+            // the exact state at a + s: the series from the nearer end of the bracket where that
+            // is cheap (it runs backwards as exactly as forwards), else the cached halves of
+            // the step from its lower end
             let (base, ds) = if s - lo <= hi - s { (&z_lo, s - lo) } else { (&z_hi, s - hi) };
-            let x = data.flow(base, ds);
+            let x = if data.f_norm * ds.abs() <= SERIES_REACH * CHAINED_SERIES {
+                data.flow(base, ds)
+            } else {
+                let n = data.dynamics.a.nrows();
+                let x_lo = z_lo.rows(0, n).into_owned();
+                self.compose(data, mode, phase, exo, a.time + lo, a.time + s, step, &x_lo)
+            };
             let z = stack(x.as_slice(), &exo.value(a.time + s));
             let g = h.dot(&z.transpose());
             let d = hf.dot(&z.transpose());
@@ -708,11 +831,12 @@ impl PwaStepper {
             }
             let newton = -g / d;
             let mut next = s + newton;
-            if !(next > lo && next < hi) || (2.0 * newton).abs() > step_before.abs() {
-                next = 0.5 * (lo + hi);
-            } else if newton.abs() < 0.5 * tol {
-                // push a converged iterate across the crossing so that the bracket closes
+            if newton.abs() < 0.5 * tol {
+                // a converged iterate (an exact root among them): push it across the crossing so
+                // that the bracket closes at once
                 next = if crossed { s - 0.5 * tol } else { s + 0.5 * tol };
+            } else if !(next > lo && next < hi) || (2.0 * newton).abs() > step_before.abs() {
+                next = 0.5 * (lo + hi);
             }
             step_before = next - s;
             s = next;

@@ -1,7 +1,8 @@
 //! The LQR FMU (DESIGNS.md section 8): u = -K x + N r, K the LQR gain of the ride cost weighted by
 //! Bryson's rule, N the reference feedforward; no controller states.
 
-use super::{closed_loop_report, plant_of, Design, LtiControllerModel};
+use super::limited::ControllerModel;
+use super::{closed_loop_report, plant_of, Design};
 use crate::design::lqr::{design as lqr, RideBounds};
 use crate::fmi2::variables::Values;
 use crate::generated::blocks::{LqrGains, ReferenceFeedforward};
@@ -14,7 +15,7 @@ static INPUTS: &[usize] =
     &[vr::X_F, vr::V_F, vr::X_R, vr::V_R, vr::PHI, vr::PHI_DOT, vr::X_B, vr::V_B, vr::X_B_REF, vr::PHI_REF];
 
 pub fn new_model() -> Box<dyn Model> {
-    Box::new(LtiControllerModel::new(design, INPUTS, [vr::U1, vr::U2]))
+    Box::new(ControllerModel::new(design, INPUTS, [vr::U1, vr::U2], vr::OUTPUT_LIMITS))
 }
 
 /// The feedforward block of a 2 x 2 N (rows u1, u2; columns x_b_ref, phi_ref).

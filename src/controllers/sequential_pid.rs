@@ -2,7 +2,8 @@
 //! u1 <- e_phi on the plant with loop 1 closed; the printed gains of eq. (18), (19) one switch away.
 
 use super::decentralized_pid::loops_report;
-use super::{closed_loop_report, plant_of, Design, LtiControllerModel};
+use super::limited::ControllerModel;
+use super::{closed_loop_report, plant_of, Design};
 use crate::design::pid::PidTuning;
 use crate::design::sequential;
 use crate::fmi2::variables::Values;
@@ -12,7 +13,7 @@ use crate::model::Model;
 static INPUTS: &[usize] = &[vr::X_B, vr::PHI, vr::X_B_REF, vr::PHI_REF];
 
 pub fn new_model() -> Box<dyn Model> {
-    Box::new(LtiControllerModel::new(design, INPUTS, [vr::U1, vr::U2]))
+    Box::new(ControllerModel::new(design, INPUTS, [vr::U1, vr::U2], vr::OUTPUT_LIMITS))
 }
 
 fn design(values: &mut Values) -> Result<Design, String> {

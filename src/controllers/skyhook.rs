@@ -1,8 +1,9 @@
 //! The Skyhook FMU (DESIGNS.md section 9): u1 = -c_f (v_b - b1 phi_dot), u2 = -c_r (v_b + b2 phi_dot)
 //! plus the reference feedforward N r; no controller states.
 
+use super::limited::ControllerModel;
 use super::lqr::feedforward_block;
-use super::{closed_loop_report, plant_of, Design, LtiControllerModel};
+use super::{closed_loop_report, plant_of, Design};
 use crate::design::skyhook::{design as skyhook, gains};
 use crate::design::static_feedback;
 use crate::fmi2::variables::Values;
@@ -14,7 +15,7 @@ use crate::model::Model;
 static INPUTS: &[usize] = &[vr::PHI_DOT, vr::V_B, vr::X_B_REF, vr::PHI_REF];
 
 pub fn new_model() -> Box<dyn Model> {
-    Box::new(LtiControllerModel::new(design, INPUTS, [vr::U1, vr::U2]))
+    Box::new(ControllerModel::new(design, INPUTS, [vr::U1, vr::U2], vr::OUTPUT_LIMITS))
 }
 
 fn design(values: &mut Values) -> Result<Design, String> {

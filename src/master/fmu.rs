@@ -221,6 +221,10 @@ type GetDerivativesFn = unsafe extern "C" fn(
     *const fmi2Integer,
     *mut fmi2Real,
 ) -> fmi2Status;
+type SetIntegerFn =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer) -> fmi2Status;
+type SetBooleanFn =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Boolean) -> fmi2Status;
 type InstantiateFn = unsafe extern "C" fn(
     fmi2String,
     fmi2Type,
@@ -249,6 +253,8 @@ struct Functions {
     set_real: SetRealFn,
     set_real_input_derivatives: SetDerivativesFn,
     get_real_output_derivatives: GetDerivativesFn,
+    set_integer: SetIntegerFn,
+    set_boolean: SetBooleanFn,
     do_step: DoStepFn,
 }
 
@@ -331,6 +337,8 @@ impl LoadedFmu {
                 get_real_output_derivatives: std::mem::transmute::<*mut c_void, GetDerivativesFn>(symbol(
                     "fmi2GetRealOutputDerivatives",
                 )?),
+                set_integer: std::mem::transmute::<*mut c_void, SetIntegerFn>(symbol("fmi2SetInteger")?),
+                set_boolean: std::mem::transmute::<*mut c_void, SetBooleanFn>(symbol("fmi2SetBoolean")?),
                 do_step: std::mem::transmute::<*mut c_void, DoStepFn>(symbol("fmi2DoStep")?),
             }
         };
@@ -442,11 +450,32 @@ impl Slave<'_> {
         unsafe {
             self.check("fmi2SetupExperiment", (f.setup_experiment)(self.component, 0, 0.0, start_time, 0, 0.0))?;
             for (name, value) in parameters {
-                self.set(&[self.fmu.description.reference(name)?], &[*value])?;
+                self.set_parameter(name, *value)?;
             }
             self.check("fmi2EnterInitializationMode", (f.enter_initialization_mode)(self.component))?;
             self.check("fmi2ExitInitializationMode", (f.exit_initialization_mode)(self.component))
         }
+    }
+
+    /// Sets a parameter of type Real, Integer (`value` rounded) or Boolean (true for any value
+    /// but 0).
+    pub fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), String> {
+        let reference = self.fmu.description.reference(name)?;
+        let var_type = self.fmu.description.all.iter().find(|v| v.name == name).map(|v| v.var_type);
+        let f = &self.fmu.functions;
+        // SAFETY: one reference, one value, on our live component.
+        let status = unsafe {
+            match var_type {
+                Some(VariableType::Boolean) => {
+                    (f.set_boolean)(self.component, &reference, 1, &fmi2Boolean::from(value != 0.0))
+                }
+                Some(VariableType::Integer) => {
+                    (f.set_integer)(self.component, &reference, 1, &(value.round() as fmi2Integer))
+                }
+                _ => return self.set(&[reference], &[value]),
+            }
+        };
+        self.check(&format!("setting {name}"), status)
     }
 
     pub fn references(&self, names: &[&str]) -> Result<Vec<fmi2ValueReference>, String> {
