@@ -57,8 +57,12 @@ pub type Mode = u64;
 /// The most surfaces a system may have (the bits of a [`Mode`]).
 pub const MAX_SURFACES: usize = 64;
 
-/// Sub-intervals one search for a switching instant may examine before it gives up.
-const MAX_SEARCH_INTERVALS: usize = 4096;
+/// Sub-intervals one search for a switching instant may examine before it gives up. A stiff
+/// system's curvature bound certifies only short intervals near a surface (a controller with fast
+/// decoupler poles: M ~ 4e15 N/s^2 against an indicator of 10 N, intervals of about 0.1 µs), so an
+/// approach to a surface over a 0.5 ms step may need thousands of them; the budget bounds the
+/// worst case at about a second.
+const MAX_SEARCH_INTERVALS: usize = 1 << 16;
 /// ||F||_inf tau up to which the exponential series is summed directly (its terms grow at most
 /// e^2-fold before they decay, so its rounding stays within a few ulps).
 const SERIES_REACH: f64 = 2.0;

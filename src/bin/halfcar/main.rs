@@ -284,7 +284,12 @@ fn run_one(options: &Options, controller: Option<&str>, vehicle: Vehicle) -> Out
             coupling: options.coupling,
             end_time: options.end,
             plant_parameters: [options.plant_parameters.clone(), vehicle.plant_parameters()].concat(),
-            controller_parameters: vehicle.controller_parameters(|name| plant_parameter(options, name)),
+            // The force limits go to every controller that has them (UKF_STC's sampled law has none).
+            controller_parameters: vehicle
+                .controller_parameters(|name| plant_parameter(options, name))
+                .into_iter()
+                .filter(|(name, _)| controller_fmu.as_ref().is_some_and(|f| f.description.variables.contains_key(name)))
+                .collect(),
             record_every: ((options.record / step).round() as usize).max(1),
         };
         run_bump(&plant, controller_fmu.as_ref(), &scenario, |name| plant_parameter(options, name))
