@@ -8,8 +8,9 @@
 //!   the same name (u1, u2); units from the same table as the FMUs' UnitDefinitions; a
 //!   DefaultExperiment with the plant's stop time;
 //! - the communication step, which SSP 1.0 has no attribute for, in the vendor annotations the
-//!   importers read (SSP 1.0 section 2.x: `ssc:Annotation` holds any content): the controller's
-//!   DefaultExperiment step (`src/interface/fmus.rs`) as libcosim's
+//!   importers read (an SSP 1.0 `ssc:Annotation` holds any content): the controller's `held_step`
+//!   (`src/interface/fmus.rs`: the step for a master that holds the inputs and passes the
+//!   feedthrough one step late, as these importers' masters do) as libcosim's
 //!   `osp:Algorithm/osp:FixedStepAlgorithm baseStepSize` on the DefaultExperiment, and as
 //!   OMSimulator's `oms:SimulationInformation/oms:FixedStepMaster stepSize` on the system, which
 //!   OMSimulator needs to open the system at all (without a master annotation it cannot tell the
@@ -317,8 +318,9 @@ fn system_structure(plant: &FlatFmu, controller: &FlatFmu, links: &[Connection])
         });
     }
     let driven: Vec<&str> = links.iter().filter(|c| c.to == plant.id()).map(|c| c.to_connector).collect();
-    // The loop's step is the controller's (the plant's own is for the plant alone).
-    let step = format!("{:?}", controller.fmu.default_experiment.step_size);
+    // The loop's step is the controller's step for the SSP masters, which hold the inputs and pass
+    // the feedthrough one step late (the plant's own is for the plant alone).
+    let step = format!("{:?}", controller.fmu.default_experiment.held_step);
     let ssd = SystemStructureDescription {
         xmlns_ssc: "http://ssp-standard.org/SSP1/SystemStructureCommon",
         xmlns_ssd: "http://ssp-standard.org/SSP1/SystemStructureDescription",

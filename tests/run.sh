@@ -49,6 +49,12 @@ cargo build --release
 echo "== cargo test --release"
 cargo test --release
 
-# (d) Python and C-client tests against the packaged FMU
+# (d) the code as it is committed: formatted (rustfmt.toml) and lint-free; clippy checks in the
+# release profile, whose dependencies (c) has already built
+echo "== cargo fmt --check, cargo clippy"
+cargo fmt --all --check
+cargo clippy --release --all-targets -- -D warnings
+
+# (e) Python and C-client tests against the packaged FMU
 echo "== pytest tests/python"
 "$VENV/bin/python" -m pytest -q tests/python

@@ -210,7 +210,7 @@ pub const HALF_CAR: Fmu = Fmu {
     model_identifier: "HalfCar",
     model_exchange: true,
     description: "Linear active half-car suspension (front/rear wheel, body heave and pitch) over a cosine road bump, from 'Design and Comparative Analysis of Multiple MIMO Controllers for a Half-Car Suspension System', eq. (1)-(4)",
-    default_experiment: Experiment { stop_time: STOP_TIME, step_size: 1e-3 },
+    default_experiment: Experiment { stop_time: STOP_TIME, step_size: 1e-3, held_step: 1e-3 },
     event_indicators: HALF_CAR_SURFACES,
     parts: &[
         Part::Block(&PLANT_PARAMETERS),
@@ -388,7 +388,7 @@ pub const ROAD: Fmu = Fmu {
     model_identifier: "Road",
     model_exchange: true,
     description: "Road heights under the front and rear wheel of a vehicle at constant speed, with their time derivatives: the paper's cosine bump (eq. 1) or a pothole, a sine, a swept sine, an ISO 8608 random road of class A-H from a seed, or a measured table; the rear wheel sees the same profile a wheelbase later in space",
-    default_experiment: Experiment { stop_time: STOP_TIME, step_size: 1e-3 },
+    default_experiment: Experiment { stop_time: STOP_TIME, step_size: 1e-3, held_step: 1e-3 },
     event_indicators: 0,
     parts: &[
         Part::Block(&ROAD_VEHICLE),
@@ -456,7 +456,7 @@ pub const CENTRALIZED_PI: Fmu = Fmu {
     model_identifier: "CentralizedPI",
     model_exchange: true,
     description: "Centralized PI controller u = Kp e + Ki integral(e), e = r - y, of section 3.1.1 (eq. 6-9): the printed gains of eq. (8), (9), or Kp = (C A B)^-1 diag(kp1, kp2), Ki = eps G(0)^-1 designed for the plant parameters",
-    default_experiment: Experiment { stop_time: STOP_TIME, step_size: 2e-3 },
+    default_experiment: Experiment { stop_time: STOP_TIME, step_size: 2e-3, held_step: 1e-4 },
     event_indicators: 0,
     parts: &[
         Part::Block(&CENTRALIZED_PI_DESIGN),
@@ -493,7 +493,7 @@ pub const DECENTRALIZED_PI_INVERSE: Fmu = Fmu {
     model_identifier: "DecentralizedPIInverse",
     model_exchange: true,
     description: "Decentralized PI, method 1 (section 3.2.1): K(s) = G(s)^-1 p^2/(s+p)^2 k_i/s, the plant inverted with two fast poles per channel, so that G K = diag(k_i p^2/(s (s+p)^2)); cancels the plant's undamped zero at 47.9 rad/s (the front wheel keeps oscillating)",
-    default_experiment: Experiment { stop_time: STOP_TIME, step_size: 5e-4 },
+    default_experiment: Experiment { stop_time: STOP_TIME, step_size: 5e-4, held_step: 1e-4 },
     event_indicators: 0,
     parts: &[
         Part::Block(&INVERSE_DESIGN),
@@ -541,7 +541,7 @@ pub const DECENTRALIZED_PI_STATE_FEEDBACK: Fmu = Fmu {
     model_identifier: "DecentralizedPIStateFeedback",
     model_exchange: true,
     description: "Decentralized PI, method 2 (section 3.2.2, eq. 13): state-feedback decoupling u = (B*)^-1 (-B-bar x + v), y'' = v, and per channel v = kp e + ki integral(e) - kd y' with all three poles at -w_c; the road does not reach x_b, phi in continuous time (C A E = 0)",
-    default_experiment: Experiment { stop_time: STOP_TIME, step_size: 5e-4 },
+    default_experiment: Experiment { stop_time: STOP_TIME, step_size: 5e-4, held_step: 5e-6 },
     event_indicators: 0,
     parts: &[
         Part::Block(&STATE_FEEDBACK_DESIGN),
@@ -600,7 +600,7 @@ pub const DECENTRALIZED_PID: Fmu = Fmu {
     model_identifier: "DecentralizedPID",
     model_exchange: true,
     description: "Decentralized PID (section 3.2.3): u1 from e_x_b on G11 and u2 from e_phi on G22, each P + I/s + D N s/(s+N) with zeros at z1, z2, filter pole N and crossover w_c (the paper's gains, eq. 14, are not printed)",
-    default_experiment: Experiment { stop_time: STOP_TIME, step_size: 2e-4 },
+    default_experiment: Experiment { stop_time: STOP_TIME, step_size: 2e-4, held_step: 5e-6 },
     event_indicators: 0,
     parts: &[
         Part::Block(&DECENTRALIZED_PID_DESIGN),
@@ -665,7 +665,7 @@ pub const SEQUENTIAL_PID: Fmu = Fmu {
     model_identifier: "SequentialPID",
     model_exchange: true,
     description: "Sequential PID (section 3.3): loop 1 u2 from e_x_b on G12 closed first, loop 2 u1 from e_phi on the plant with loop 1 closed; designed by the PID zero-placement method, or the printed gains of eq. (18), (19), which are unstable with this plant",
-    default_experiment: Experiment { stop_time: STOP_TIME, step_size: 2e-4 },
+    default_experiment: Experiment { stop_time: STOP_TIME, step_size: 2e-4, held_step: 5e-6 },
     event_indicators: 0,
     parts: &[
         Part::Block(&SEQUENTIAL_PID_DESIGN),
@@ -723,7 +723,7 @@ pub const CENTRALIZED_HINF: Fmu = Fmu {
     model_identifier: "CentralizedHinf",
     model_exchange: true,
     description: "Centralized H-infinity (section 3.1.2, eq. 10-12): S/KS mixed sensitivity with Ws = diag(w, w), w = 0.066667 (s+11.45)^3/(s+0.2154)^3, Wu = 1e-11 I, central controller at 1.0094 gamma_opt, which reproduces eq. (12)",
-    default_experiment: Experiment { stop_time: STOP_TIME, step_size: 5e-4 },
+    default_experiment: Experiment { stop_time: STOP_TIME, step_size: 5e-4, held_step: 1e-5 },
     event_indicators: 0,
     parts: &[
         Part::Block(&CENTRALIZED_HINF_DESIGN),
@@ -811,7 +811,7 @@ pub const DECENTRALIZED_HINF: Fmu = Fmu {
     model_identifier: "DecentralizedHinf",
     model_exchange: true,
     description: "Decentralized H-infinity (section 3.2.4, eq. 15-17): inverse decoupler with fast poles p, one SISO S/KS design per loop (Skogestad weight M = 2, A = 1e-4, omega_B = 100 rad/s, Wu = 1e-11), roll-off poles near 4e8 rad/s residualized; cancels the plant's undamped zero at 47.9 rad/s (the front wheel keeps oscillating)",
-    default_experiment: Experiment { stop_time: STOP_TIME, step_size: 2e-4 },
+    default_experiment: Experiment { stop_time: STOP_TIME, step_size: 2e-4, held_step: 1e-5 },
     event_indicators: 0,
     parts: &[
         Part::Block(&DECENTRALIZED_HINF_DESIGN),
@@ -899,7 +899,7 @@ pub const LQR: Fmu = Fmu {
     model_identifier: "LQR",
     model_exchange: true,
     description: "Baseline LQR: full-state feedback u = -K x + N r minimizing the ride cost of body heave and pitch acceleration (ISO 2631-1 pitch factor), suspension and tyre deflections and force, weighted by Bryson's rule (docs/DESIGNS.md section 8)",
-    default_experiment: Experiment { stop_time: STOP_TIME, step_size: 1e-4 },
+    default_experiment: Experiment { stop_time: STOP_TIME, step_size: 1e-4, held_step: 1e-5 },
     event_indicators: 0,
     parts: &[
         Part::Block(&LQR_DESIGN),
@@ -937,7 +937,7 @@ pub const SKYHOOK: Fmu = Fmu {
     model_identifier: "Skyhook",
     model_exchange: true,
     description: "Baseline skyhook (Karnopp 1974), the ideal active form per axle: u1 = -c_f (v_b - b1 phi_dot), u2 = -c_r (v_b + b2 phi_dot), each axle's share of the body damped to zeta_sky on its ride rate (docs/DESIGNS.md section 9)",
-    default_experiment: Experiment { stop_time: STOP_TIME, step_size: 1e-3 },
+    default_experiment: Experiment { stop_time: STOP_TIME, step_size: 1e-3, held_step: 1e-5 },
     event_indicators: 0,
     parts: &[
         Part::Block(&SKYHOOK_DESIGN),
@@ -1037,7 +1037,7 @@ pub const UKF_STC: Fmu = Fmu {
     model_identifier: "UKF_STC",
     model_exchange: false,
     description: "Baseline UKF-STC (the comparison of the paper's Table IV): super-twisting sliding-mode control of the decoupled x_b and phi channels on the states an unscented Kalman filter estimates from x_b, phi and the suspension deflections; sampled at sample_time, co-simulation only (docs/DESIGNS.md section 10)",
-    default_experiment: Experiment { stop_time: STOP_TIME, step_size: 1e-3 },
+    default_experiment: Experiment { stop_time: STOP_TIME, step_size: 1e-3, held_step: 1e-5 },
     event_indicators: 0,
     parts: &[
         Part::Block(&UKF_STC_DESIGN),

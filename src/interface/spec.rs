@@ -232,7 +232,14 @@ pub enum Part {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Experiment {
     pub stop_time: f64,
+    /// The DefaultExperiment step: the largest at which the loop with a sequential master that
+    /// passes first-order input derivatives stays within 1 % of its continuous reference.
     pub step_size: f64,
+    /// The step for a master that holds the inputs over each step and, like the SSP masters of
+    /// libcosim and fmpy, passes the direct feedthrough one step late (a parallel master): the one
+    /// the SSPs declare. Within 1 % of the continuous reference with libcosim's fixed-step
+    /// algorithm (tests/python/test_libcosim.py).
+    pub held_step: f64,
 }
 
 /// One FMU: its identity, its default experiment and its variables, block by block, in value

@@ -12,7 +12,7 @@ from __future__ import annotations
 from ctypes import c_double
 
 import numpy as np
-from fmpy.fmi2 import FMU2Model
+from fmpy.fmi2 import FMU2Model, FMU2Slave
 
 from conftest import CALLBACKS, unique_name
 from cosim import load
@@ -57,19 +57,21 @@ def continuous_time_dependencies(name: str, size: float = 0.37):
             m.getDerivatives(dx, n)
             return dict(zip(outputs, m.getReal(out_vrs))) | {f"der({s})": v for s, v in zip(states, dx)}
 
+        # The models are affine before the bump (a total tyre force has the static load as its
+        # constant): a coefficient is the change from rest.
         base = evaluate(x0, u0)
-        assert all(v == 0.0 for v in base.values()), "not at rest"
+        assert all(np.isfinite(v) for v in base.values()), "not finite at rest"
         coefficients = {k: {} for k in base}
         for i, s in enumerate(states):
             x = x0.copy()
             x[i] += size
             for k, v in evaluate(x, u0).items():
-                coefficients[k][s] = v / size
+                coefficients[k][s] = (v - base[k]) / size
         for j, name_in in enumerate(inputs):
             u = u0.copy()
             u[j] += size
             for k, v in evaluate(x0, u).items():
-                coefficients[k][name_in] = v / size
+                coefficients[k][name_in] = (v - base[k]) / size
         found = {}
         for k, row in coefficients.items():
             largest = max([abs(c) for c in row.values()] + [0.0])
@@ -103,8 +105,13 @@ def initialization_dependencies(name: str):
     knowns = [v for v in md.modelVariables if v.causality in ("input", "parameter")]
 
     def read(changed=None):
-        m = FMU2Model(guid=md.guid, unzipDirectory=fmu.unzipdir, modelIdentifier=md.modelExchange.modelIdentifier,
-                      instanceName=unique_name(f"init_{name}"))
+        # A co-simulation-only FMU (UKF_STC) is read through its co-simulation interface.
+        if md.modelExchange is not None:
+            m = FMU2Model(guid=md.guid, unzipDirectory=fmu.unzipdir, modelIdentifier=md.modelExchange.modelIdentifier,
+                          instanceName=unique_name(f"init_{name}"))
+        else:
+            m = FMU2Slave(guid=md.guid, unzipDirectory=fmu.unzipdir, modelIdentifier=md.coSimulation.modelIdentifier,
+                          instanceName=unique_name(f"init_{name}"))
         m.instantiate(callbacks=CALLBACKS)
         try:
             m.setupExperiment(startTime=0.0)

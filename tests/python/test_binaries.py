@@ -12,6 +12,7 @@ import zipfile
 import pytest
 
 from conftest import REPO
+from test_controllers import ALL_CONTROLLERS, BASELINE_CONTROLLERS
 from loops import PLANT, controllers
 
 BASELINE = (2, 17)
@@ -60,7 +61,9 @@ def test_a_rebuild_with_nothing_changed_rewrites_no_package():
     assert cargo, "cargo not on PATH"
     products = sorted((REPO / "fmu").glob("*.fmu")) + sorted((REPO / "ssp").glob("*.ssp"))
     products.append(REPO / "fmu" / "include" / "halfcar_fmi2.h")
-    assert len(products) == 1 + 7 + 7 + 1
+    # HalfCar, Road and every controller's FMU; one closed-loop SSP per controller; the header
+    controllers = ALL_CONTROLLERS + BASELINE_CONTROLLERS
+    assert len(products) == 2 + 2 * len(controllers) + 1
     before = {p: p.stat().st_mtime_ns for p in products}
     p = subprocess.run([cargo, "build", "--release", "--manifest-path", str(REPO / "Cargo.toml")],
                        capture_output=True, text=True, timeout=1800)

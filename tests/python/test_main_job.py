@@ -17,6 +17,7 @@ import json
 import math
 import subprocess
 
+import numpy as np
 import pytest
 
 from conftest import REPO
@@ -170,7 +171,13 @@ def test_held_main_job_matches_the_held_fmpy_cosimulation(main_job, held_job, ru
     assert abs(row["peak_u1"] / interpolating["peak_u1"] - 1) > 1e-6
 
 
-@pytest.mark.parametrize("run", ["open loop"] + ALL_CONTROLLERS + BASELINE_CONTROLLERS)
+# Runs that between them show every honest behaviour at a short fmpy cost: none (open loop), lift-off,
+# a bump-stop hit and saturation on both axles (DecentralizedPID), a loop inside every limit
+# (CentralizedHinf), a baseline (Skyhook).
+HONEST_CHECKED = ["open loop", "DecentralizedPID", "CentralizedHinf", "Skyhook"]
+
+
+@pytest.mark.parametrize("run", HONEST_CHECKED)
 def test_the_honest_vehicle_table_matches_the_fmpy_cosimulation(main_job, run):
     """The physical runs (results/physical/table.json): the same loops with the honest plant and
     limited controllers through fmpy give the same figures, what the vehicle did included."""

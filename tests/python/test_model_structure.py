@@ -18,6 +18,8 @@ from jacobian import continuous_time_dependencies, initialization_dependencies
 from loops import PLANT, controllers
 
 FMUS = [PLANT] + controllers()
+# Continuous-time mode exists only for the FMUs that offer Model Exchange (not the sampled UKF_STC).
+CONTINUOUS_TIME = [name for name in FMUS if load(name).md.modelExchange is not None]
 
 
 def declared(md, element):
@@ -28,7 +30,7 @@ def declared(md, element):
     return out
 
 
-@pytest.mark.parametrize("name", FMUS)
+@pytest.mark.parametrize("name", CONTINUOUS_TIME)
 def test_outputs_and_derivatives_depend_on_exactly_the_declared_states_and_inputs(name):
     md = load(name).md
     expected = declared(md, md.outputs) | declared(md, md.derivatives)
