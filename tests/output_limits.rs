@@ -155,7 +155,7 @@ fn back_calculation_acts_on_the_integrators_of_the_pi_and_pid_designs_only() {
     use halfcar_fmu::halfcar::HalfCarParameters;
     let plant = HalfCarParameters::default().matrices().system;
     let pi = centralized_pi::controller(&centralized_pi::printed_gains(), &plant).expect("the printed PI");
-    assert_eq!(integrator_states(&pi.system.a()), vec![0, 1]);
+    assert_eq!(integrator_states(pi.system.a()), vec![0, 1]);
     let l = back_calculation_gain(&pi, 0.05).expect("two integrators");
     // C_I L = I / T_t: clamping one output pulls its own integral part only
     let c_l = pi.system.c() * &l;
@@ -164,7 +164,7 @@ fn back_calculation_acts_on_the_integrators_of_the_pi_and_pid_designs_only() {
         assert!((c_l[(i, j)] - expected).abs() < 1e-9, "{c_l}");
     }
     let d = pid::decentralized(&plant, 1.0, 5.0, 2000.0, 200.0, 200.0).unwrap();
-    assert_eq!(integrator_states(&d.controller.system.a()), vec![0, 2], "the PIDs' integral states");
+    assert_eq!(integrator_states(d.controller.system.a()), vec![0, 2], "the PIDs' integral states");
     let sf = state_feedback::design(&plant, state_feedback::outer_gains(10.0)).unwrap();
     assert!(back_calculation_gain(&sf, 0.05).is_some());
 }

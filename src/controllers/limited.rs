@@ -74,7 +74,7 @@ pub fn integrator_states(a: &DMatrix<f64>) -> Vec<usize> {
 /// C_I is regular.
 fn integrators(controller: &Controller) -> Option<(Vec<usize>, DMatrix<f64>, DMatrix<f64>)> {
     let k = &controller.system;
-    let integrators = integrator_states(&k.a());
+    let integrators = integrator_states(k.a());
     if integrators.len() != 2 || k.c().nrows() != 2 {
         return None;
     }

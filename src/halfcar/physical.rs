@@ -439,7 +439,7 @@ impl PiecewiseAffine for VehicleSystem {
         let (n, p) = (self.states, &self.p);
         let (b, e) = (&self.matrices.system.b(), &self.matrices.e);
         let mut a = DMatrix::zeros(n, n);
-        a.view_mut((0, 0), (COUNT, COUNT)).copy_from(&self.matrices.system.a());
+        a.view_mut((0, 0), (COUNT, COUNT)).copy_from(self.matrices.system.a());
         let mut g = DMatrix::zeros(n, EXO);
         // actuators: B times the applied force (the command, the limit, or the lag state)
         for axle in 0..2 {
