@@ -13,15 +13,98 @@ use nalgebra::{DMatrix, DVector};
 
 pub use crate::state_space::StateSpace;
 
+/// The largest `||M^8||_1^(1/8)` of a matrix whose exponential [`expm`] computes. This root
+/// (Al-Mohy & Higham 2009, the `d_8` of their scaling choice) measures how far the flow turns or
+/// stretches over the interval, whatever the scaling of the states (a badly scaled controller has a
+/// 1-norm orders of magnitude above it); beyond 1e10 the phase of an oscillation over the interval
+/// carries no correct digit (its rounding error is about 1e-16 of it) and doubles run out of range
+/// for the growth of an unstable mode.
+pub const EXPM_ROOT_LIMIT: f64 = 1e10;
+
+/// The largest 1-norm of a matrix handed to nalgebra's `exp` as it is: its Pade degree-13 error
+/// bound takes the 1-norm of |M|^27, which overflows above about 1e11 (after which the number of
+/// squarings it derives is unbounded). A matrix of a larger norm is first scaled by a power of two
+/// (exact) and its exponential squared back, the same squarings nalgebra would do.
+pub const EXPM_NORM_LIMIT: f64 = 1e10;
+
+/// The 1-norm (largest absolute column sum) of `m`; NaN if an entry is NaN.
+pub fn one_norm(m: &DMatrix<f64>) -> f64 {
+    m.column_iter().map(|c| c.iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, |a: f64, b| {
+        if a.is_nan() || b.is_nan() {
+            f64::NAN
+        } else {
+            a.max(b)
+        }
+    })
+}
+
+/// `||M^8||_1^(1/8)`, computed on `M` scaled to a 1-norm of at most 1 (a power of two, exact) so
+/// that the powers cannot overflow.
+fn eighth_power_root(m: &DMatrix<f64>, norm: f64) -> f64 {
+    if norm == 0.0 {
+        return 0.0;
+    }
+    let scale = 2f64.powi(-(norm.log2().ceil() as i32));
+    let a = m * scale;
+    let a2 = &a * &a;
+    let a4 = &a2 * &a2;
+    one_norm(&(&a4 * &a4)).powf(0.125) / scale
+}
+
+/// expm(M) by scaling and squaring (nalgebra's Al-Mohy & Higham 2009), refused with the reason for
+/// a matrix with a non-finite entry or one whose [`EXPM_ROOT_LIMIT`] root is beyond the limit: the
+/// work is bounded for every argument (at most about 1,100 squarings, for a finite 1-norm near
+/// f64::MAX, about 40 within the limits met in practice).
+pub fn expm(m: &DMatrix<f64>) -> Result<DMatrix<f64>, String> {
+    let norm = one_norm(m);
+    if !norm.is_finite() {
+        return Err(format!("the matrix exponential of a matrix of 1-norm {norm} cannot be computed"));
+    }
+    let root = eighth_power_root(m, norm);
+    if root.is_nan() || root > EXPM_ROOT_LIMIT {
+        return Err(format!(
+            "the matrix exponential of a matrix M with ||M^8||^(1/8) = {root:e} (limit {EXPM_ROOT_LIMIT:e}) \
+             cannot be computed to any accuracy"
+        ));
+    }
+    if norm <= EXPM_NORM_LIMIT {
+        return Ok(m.exp());
+    }
+    let squarings = (norm / EXPM_NORM_LIMIT).log2().ceil() as i32;
+    let mut e = (m * 2f64.powi(-squarings)).exp();
+    for _ in 0..squarings {
+        e = &e * &e;
+    }
+    Ok(e)
+}
+
 /// The top `n` rows of expm([[A, G], [0, S]] tau): `[Phi | Gamma]` with x(t + tau) = Phi x + Gamma w.
-pub fn exosystem_transition(a: &DMatrix<f64>, g: &DMatrix<f64>, s: &DMatrix<f64>, tau: f64) -> DMatrix<f64> {
+/// Refused by [`expm`] when `tau` times the system is beyond its limit: the message names tau.
+pub fn try_exosystem_transition(
+    a: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    s: &DMatrix<f64>,
+    tau: f64,
+) -> Result<DMatrix<f64>, String> {
     let n = a.nrows();
     let m = s.nrows();
     let mut augmented = DMatrix::zeros(n + m, n + m);
     augmented.view_mut((0, 0), (n, n)).copy_from(&(a * tau));
     augmented.view_mut((0, n), (n, m)).copy_from(&(g * tau));
     augmented.view_mut((n, n), (m, m)).copy_from(&(s * tau));
-    augmented.exp().rows(0, n).into_owned()
+    let too_long = |why: String| format!("an interval of {tau:e} s is too long for the system's time scales: {why}");
+    let transition = expm(&augmented).map_err(too_long)?.rows(0, n).into_owned();
+    if !all_finite(transition.as_slice()) {
+        return Err(too_long("the transition over it overflows".into()));
+    }
+    Ok(transition)
+}
+
+/// [`try_exosystem_transition`], with every entry NaN where it is refused (callers check the
+/// result for finiteness).
+pub fn exosystem_transition(a: &DMatrix<f64>, g: &DMatrix<f64>, s: &DMatrix<f64>, tau: f64) -> DMatrix<f64> {
+    try_exosystem_transition(a, g, s, tau)
+        .unwrap_or_else(|_| DMatrix::from_element(a.nrows(), a.ncols() + s.nrows(), f64::NAN))
 }
 
 /// The exosystem of inputs held with a first-order ramp: w = [u; du/dt], dw/dt = [du/dt; 0],
@@ -294,6 +377,22 @@ impl<T> TransitionCache<T> {
         }
     }
 
+    /// [`TransitionCache::get_or_compute`] for a computation that can be refused: a refusal is
+    /// returned and nothing is stored.
+    #[inline]
+    pub fn try_get_or_compute(
+        &mut self,
+        kind: u64,
+        tau: f64,
+        compute: impl FnOnce() -> Result<T, String>,
+    ) -> Result<&T, String> {
+        let key = tau.to_bits();
+        match self.entries.iter().position(|(k, t, _)| *k == kind && *t == key) {
+            Some(index) => Ok(&self.entries[index].2),
+            None => Ok(self.insert(kind, key, compute()?)),
+        }
+    }
+
     #[cold]
     #[inline(never)]
     fn insert(&mut self, kind: u64, key: u64, value: T) -> &T {
@@ -394,6 +493,42 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn expm_of_a_badly_scaled_rotation_is_its_closed_form() {
+        // M = D R D^-1 with R = [[0, w], [-w, 0]], D = diag(1, 1e13): 1-norm ~ 1e13 w (the scaled
+        // path), exp(M) = D [[cos w, sin w], [-sin w, cos w]] D^-1.
+        for w in [0.3, 2.0, 40.0] {
+            let d = 1e13;
+            let m = DMatrix::from_row_slice(2, 2, &[0.0, w * d, -w / d, 0.0]);
+            assert!(one_norm(&m) > EXPM_NORM_LIMIT);
+            let e = expm(&m).unwrap();
+            let exact = [w.cos(), w.sin() * d, -w.sin() / d, w.cos()];
+            for (got, want) in [e[(0, 0)], e[(0, 1)], e[(1, 0)], e[(1, 1)]].iter().zip(exact) {
+                // the rounding of a rotation through w rad by scaling and squaring: ~1e-13 w
+                assert!((got - want).abs() <= 1e-12 * w.max(1.0) * want.abs(), "w {w}: {got} vs {want}");
+            }
+        }
+    }
+
+    #[test]
+    fn expm_is_refused_or_bounded_for_every_finite_matrix() {
+        // A rotation through 1e40 rad: no digit of its phase is computable.
+        let rotation = DMatrix::from_row_slice(2, 2, &[0.0, 1e40, -1e40, 0.0]);
+        assert!(expm(&rotation).unwrap_err().contains("cannot be computed"));
+        assert!(expm(&DMatrix::from_row_slice(2, 2, &[0.0, f64::NAN, 0.0, 0.0])).is_err());
+        assert!(expm(&DMatrix::from_row_slice(2, 2, &[0.0, f64::INFINITY, 0.0, 0.0])).is_err());
+        // A nilpotent matrix of 1-norm 1e300 (root 0): exp = I + N, through ~960 squarings, each
+        // exact ([[1, a], [0, 1]]^2 = [[1, 2a], [0, 1]]).
+        let nilpotent = DMatrix::from_row_slice(2, 2, &[0.0, 1e300, 0.0, 0.0]);
+        let e = expm(&nilpotent).unwrap();
+        assert_eq!((e[(0, 0)], e[(0, 1)], e[(1, 0)], e[(1, 1)]), (1.0, 1e300, 0.0, 1.0));
+        // The transition of a step of 1e40 s of x' = -x + u is refused with the interval named.
+        let (a, g, s) = (DMatrix::from_element(2, 2, -1.0), DMatrix::from_element(2, 1, 1.0), DMatrix::zeros(1, 1));
+        let refused = try_exosystem_transition(&a, &g, &s, 1e40).unwrap_err();
+        assert!(refused.contains("an interval of 1e40 s is too long"), "{refused}");
+        assert!(exosystem_transition(&a, &g, &s, 1e40).iter().all(|v| v.is_nan()));
     }
 
     #[test]

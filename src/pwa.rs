@@ -40,7 +40,7 @@
 //! the state into (chattering, sliding) produces switch after switch: more than `max_switches` in
 //! one step is an error, never a hang.
 
-use crate::lti::{apply_transition, exosystem_transition};
+use crate::lti::{apply_transition, exosystem_transition, expm, try_exosystem_transition};
 use nalgebra::{DMatrix, DVector};
 use std::sync::Arc;
 
@@ -406,21 +406,22 @@ impl PwaStepper {
         Ok(data)
     }
 
-    fn transition(&mut self, data: &ModeData, mode: Mode, phase: u64, tau: f64) -> Arc<Transition> {
+    /// The transition over `tau`; refused (bounded work) where the matrix exponential is (`lti::expm`).
+    fn transition(&mut self, data: &ModeData, mode: Mode, phase: u64, tau: f64) -> Result<Arc<Transition>, String> {
         let key = (mode, phase, tau.to_bits());
         if let Some(transition) = self.transitions.get(key) {
-            return transition;
+            return Ok(transition);
         }
         let d = &data.dynamics;
-        let top = exosystem_transition(&d.a, &d.g, &d.s, tau);
+        let top = try_exosystem_transition(&d.a, &d.g, &d.s, tau)?;
         let bound = if data.h.nrows() > 0 {
-            (&data.hf2_abs * (&data.f_abs * tau).exp()) * (1.0 + BOUND_MARGIN)
+            (&data.hf2_abs * expm(&(&data.f_abs * tau))?) * (1.0 + BOUND_MARGIN)
         } else {
             DMatrix::zeros(0, 0)
         };
         let transition = Arc::new(Transition { top, bound });
         self.transitions.insert(key, transition.clone());
-        transition
+        Ok(transition)
     }
 
     /// Advances x (and the mode) exactly from `time` to `time + step`, splitting at the
@@ -506,7 +507,7 @@ impl PwaStepper {
                 // An unsplit step has exactly the step's length ((t + h) - t need not be h), as
                 // in the linear plant's stepping, so a fixed step hits the cache and both agree.
                 let tau = if cuts.len() == 2 && start == time { step } else { to - start };
-                let transition = self.transition(&data, mode, phase, tau);
+                let transition = self.transition(&data, mode, phase, tau)?;
                 let x_end = apply_transition(&transition.top, &xv, &w);
                 if count == 0 {
                     xv = x_end;
@@ -595,7 +596,7 @@ impl PwaStepper {
             }
             let bound = match bound {
                 Some(bound) => bound,
-                None => self.bound_over(data, mode, phase, &a.z, width),
+                None => self.bound_over(data, mode, phase, &a.z, width)?,
             };
             let sa = a_sides.take().unwrap_or_else(|| &data.hd * &a.z);
             let sb = &data.hd * &b.z;
@@ -640,7 +641,7 @@ impl PwaStepper {
             let x_mid = if data.f_norm * half <= SERIES_REACH {
                 series_advance(&data.f, &a.z, half).rows(0, n).into_owned()
             } else {
-                let transition = self.transition(data, mode, phase, half);
+                let transition = self.transition(data, mode, phase, half)?;
                 &transition.top * &a.z
             };
             let mid = Point { time: mid_time, z: stack(x_mid.as_slice(), &exo.value(mid_time)) };
@@ -651,11 +652,18 @@ impl PwaStepper {
     }
 
     /// M over an interval of length `width` starting at z.
-    fn bound_over(&mut self, data: &ModeData, mode: Mode, phase: u64, z: &DVector<f64>, width: f64) -> DVector<f64> {
+    fn bound_over(
+        &mut self,
+        data: &ModeData,
+        mode: Mode,
+        phase: u64,
+        z: &DVector<f64>,
+        width: f64,
+    ) -> Result<DVector<f64>, String> {
         if data.f_norm * width <= SERIES_REACH {
-            data.series_bound(&z.abs(), width)
+            Ok(data.series_bound(&z.abs(), width))
         } else {
-            &self.transition(data, mode, phase, width).bound * z.abs()
+            Ok(&self.transition(data, mode, phase, width)?.bound * z.abs())
         }
     }
 

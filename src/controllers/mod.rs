@@ -30,7 +30,7 @@ use crate::fmi2::variables::Values;
 use crate::generated::blocks::{ClosedLoopReport, PlantParameters};
 use crate::halfcar::HalfCarMatrices;
 use crate::lti::{
-    all_finite, apply_columns, exosystem_transition, ramp_exosystem, PackedMatrix, TransitionCache, TwoRows,
+    all_finite, apply_columns, ramp_exosystem, try_exosystem_transition, PackedMatrix, TransitionCache, TwoRows,
 };
 use crate::model::Model;
 use nalgebra::DMatrix;
@@ -210,8 +210,8 @@ impl Model for LtiControllerModel {
             a: k.a().clone(),
             b: k.b().clone(),
             c: k.c().clone(),
-            d: TwoRows::new(&k.d()),
-            output_rates: packed_columns(&[&ca, &cb, &k.d()]),
+            d: TwoRows::new(k.d()),
+            output_rates: packed_columns(&[&ca, &cb, k.d()]),
             nominals,
         });
         Ok(())
@@ -297,11 +297,11 @@ impl Model for LtiControllerModel {
                 ramped |= *rate != 0.0;
             }
         }
-        let transition = self.cache.get_or_compute(0, step, || {
+        let transition = self.cache.try_get_or_compute(0, step, || {
             let (g, s) = ramp_exosystem(&ready.b);
-            let transition = exosystem_transition(&ready.a, &g, &s, step);
-            PackedMatrix::stacked(&(&ready.c * &transition), &transition)
-        });
+            let transition = try_exosystem_transition(&ready.a, &g, &s, step)?;
+            Ok(PackedMatrix::stacked(&(&ready.c * &transition), &transition))
+        })?;
         // [x_c; m; dm/dt]; with held inputs the ramp columns multiply zeros and are left out.
         let z = &self.current[2..2 + n + if ramped { 2 * m } else { m }];
         let next = &mut self.next[..2 + n];

@@ -10,7 +10,9 @@ pub use road::{BumpEncounter, RoadBump};
 
 use crate::fmi2::variables::Values;
 use crate::generated::halfcar as vr;
-use crate::lti::{all_finite, apply_transition_fixed, exosystem_transition, TransitionCache};
+use crate::lti::{
+    all_finite, apply_transition_fixed, one_norm, try_exosystem_transition, TransitionCache, EXPM_ROOT_LIMIT,
+};
 use crate::model::Model;
 use nalgebra::DMatrix;
 use parameters::state::{self, COUNT};
@@ -148,8 +150,15 @@ impl Model for HalfCarModel {
             bump.rear_delay_enabled,
         );
         let matrices = parameters.matrices();
-        if matrices.system.a().iter().any(|v| !v.is_finite()) {
-            return Err("the parameters give a non-finite system matrix".into());
+        // The stepping takes matrix exponentials of A h (lti::expm): a system whose time scales
+        // are beyond what a step of 1 s can resolve is refused here, not in the first step.
+        let norm = one_norm(matrices.system.a());
+        if norm.is_nan() || norm > EXPM_ROOT_LIMIT {
+            return Err(format!(
+                "the parameters give a system matrix A of 1-norm {norm:e} 1/s (limit {EXPM_ROOT_LIMIT:e} 1/s): \
+                 its time scales (down to {:e} s) cannot be computed",
+                1.0 / norm
+            ));
         }
         let (a, b, e) = (&matrices.system.a(), &matrices.system.b(), &matrices.e);
         let mut rhs = DMatrix::zeros(COUNT, COUNT + 4);
@@ -278,10 +287,10 @@ impl Model for HalfCarModel {
             let w =
                 [at(0), at(1), at(2), at(3), 1.0, cos_f, sin_f, cos_r, sin_r, rates[0], rates[1], rates[2], rates[3]];
             let kind = u64::from(front_on) | (u64::from(rear_on) << 1);
-            let transition = self.cache.get_or_compute(kind, tau, || {
+            let transition = self.cache.try_get_or_compute(kind, tau, || {
                 let (g, s) = plant.exosystem(front_on, rear_on);
-                exosystem_transition(plant.matrices.system.a(), &g, &s, tau)
-            });
+                try_exosystem_transition(plant.matrices.system.a(), &g, &s, tau)
+            })?;
             apply_transition_fixed(transition, &x, &w, &mut next);
             x = next;
         }
