@@ -12,7 +12,6 @@ use halfcar_fmu::fmi2::types::*;
 use halfcar_fmu::fmi2::variables::{Causality, StartValue, VarType, VariableInfo};
 use halfcar_fmu::models::MODELS;
 use std::ffi::CString;
-use std::ptr::null;
 
 struct Instance(fmi2Component);
 
@@ -144,6 +143,8 @@ fn every_declared_bound_is_accepted_and_the_next_value_beyond_it_refused() {
     }
     assert!(checked > 150, "only {checked} bounds checked");
     println!("{checked} bounds; controller designs that fail at a bound: {}", design_refusals.join(", "));
-    assert_eq!(design_refusals.len(), 36, "{design_refusals:?}");
+    // 36 failed syntheses or designs, and 6 H-infinity designs of another order than the
+    // modelDescription declares (ws_order 1 and 8, p = 1, wu = 1e3, reduction_cutoff = 1e12).
+    assert_eq!(design_refusals.len(), 42, "{design_refusals:?}");
     assert!(failures.is_empty(), "{} of {checked} bounds wrong:\n{}", failures.len(), failures.join("\n"));
 }

@@ -1,13 +1,14 @@
 //! The exported FMI 2.0 co-simulation functions, with the standard's exact C names and signatures
 //! (fmi2Functions.h / fmi2FunctionTypes.h of FMI 2.0.x, declared anew in `types.rs`).
 //!
-//! Every function: catches panics (none unwinds into C), refuses a null or unknown component,
-//! checks the state machine, turns the C arguments into checked Rust slices (null pointers are
+//! Every function: catches panics (none unwinds into C), refuses a component that is not a live
+//! instance (a registry of their addresses, never a read through the pointer), checks the state
+//! machine and the instance's kind (Co-Simulation or Model Exchange), turns the C arguments into checked Rust slices (null pointers are
 //! refused), then calls the instance. A refused call returns fmi2Error, logs why through the
 //! importer's logger, and leaves the instance as it was.
 #![allow(non_snake_case, non_upper_case_globals, clippy::missing_safety_doc)]
 
-use super::instance::{allowed, c_str, Instance, Kind};
+use super::instance::{allowed, c_str, Instance, Kind, MAX_INSTANCES};
 use super::resources::resource_folder;
 use super::types::*;
 use super::variables::{Value, Values, VarType};
@@ -187,7 +188,10 @@ pub unsafe extern "C" fn fmi2Instantiate(
         let instance = Instance::new(entry, kind, name, functions, loggingOn != fmi2False, resources);
         instance
             .log_debug("logEvents", || format!("instantiated {} ({})", entry.info.model_identifier, entry.info.guid));
-        Box::into_raw(Box::new(instance)) as fmi2Component
+        match instance.register() {
+            Some(component) => component,
+            None => fail(format!("{MAX_INSTANCES} instances are alive: free one before instantiating another")),
+        }
     }));
     outcome.unwrap_or(std::ptr::null_mut())
 }
@@ -195,10 +199,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
     let _ = catch_unwind(AssertUnwindSafe(|| {
-        if let Some(instance) = Instance::from_component(c) {
-            instance.retire();
-            drop(Box::from_raw(c as *mut Instance));
-        }
+        Instance::free(c);
     }));
 }
 

@@ -6,6 +6,7 @@ use super::state::{self, Snapshot};
 use super::types::*;
 use super::variables::{Causality, ModelInfo, Value, Values, VarType, Variability, VariableInfo};
 use crate::interface::LOG_CATEGORIES;
+use crate::lti::all_finite;
 use crate::model::{Model, ModelEntry};
 use std::ffi::{CStr, CString};
 use std::path::PathBuf;
@@ -26,11 +27,32 @@ pub enum LifeState {
     ContinuousTimeMode = 512,
 }
 
-/// What the importer asked fmi2Instantiate for.
+/// What the importer asked fmi2Instantiate for; a bit of the masks of [`allowed`], beside the
+/// life states' bits.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
 pub enum Kind {
-    CoSimulation,
-    ModelExchange,
+    CoSimulation = 1 << 30,
+    ModelExchange = 1 << 31,
+}
+
+impl Kind {
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::CoSimulation => "Co-Simulation",
+            Kind::ModelExchange => "Model Exchange",
+        }
+    }
+
+    /// The life states an instance of this kind passes through.
+    pub fn lives_in(self, life: LifeState) -> bool {
+        let only = match self {
+            Kind::CoSimulation => allowed::CS_ONLY_STATES,
+            Kind::ModelExchange => allowed::ME_ONLY_STATES,
+        };
+        let other = (allowed::CS_ONLY_STATES | allowed::ME_ONLY_STATES) & !only;
+        life as u32 & other == 0
+    }
 }
 
 impl LifeState {
@@ -67,17 +89,34 @@ impl LifeState {
 }
 
 /// Masks of the states in which each group of calls is allowed (FMI 2.0 state machines of
-/// co-simulation, section 4.2.4, and Model Exchange, section 3.2.3).
+/// co-simulation, section 4.2.4, and Model Exchange, section 3.2.3), with the bit of each
+/// [`Kind`](super::Kind) whose instances offer the call (the functions of section 3.2 are Model
+/// Exchange's only, those of section 4.2 Co-Simulation's only).
 pub mod allowed {
+    use super::Kind;
     use super::LifeState::*;
+    const CS: u32 = Kind::CoSimulation as u32;
+    const ME: u32 = Kind::ModelExchange as u32;
+    /// The states of each kind's state machine alone.
+    pub const CS_ONLY_STATES: u32 = StepComplete as u32 | StepFailed as u32 | StepCanceled as u32;
+    pub const ME_ONLY_STATES: u32 = EventMode as u32 | ContinuousTimeMode as u32;
+    /// Both kinds.
     const fn m(states: &[super::LifeState]) -> u32 {
-        let mut mask = 0;
+        let mut mask = CS | ME;
         let mut i = 0;
         while i < states.len() {
             mask |= states[i] as u32;
             i += 1;
         }
         mask
+    }
+    /// Co-Simulation only.
+    const fn cs(states: &[super::LifeState]) -> u32 {
+        m(states) & !ME
+    }
+    /// Model Exchange only.
+    const fn me(states: &[super::LifeState]) -> u32 {
+        m(states) & !CS
     }
     pub const SET_DEBUG_LOGGING: u32 = m(&[
         Instantiated,
@@ -108,25 +147,99 @@ pub mod allowed {
     pub const SET: u32 = m(&[Instantiated, InitializationMode, StepComplete, EventMode, ContinuousTimeMode]);
     pub const FMU_STATE: u32 = SET_DEBUG_LOGGING;
     pub const DIRECTIONAL_DERIVATIVE: u32 = GET;
-    pub const SET_INPUT_DERIVATIVES: u32 = m(&[Instantiated, InitializationMode, StepComplete]);
-    pub const GET_OUTPUT_DERIVATIVES: u32 = m(&[StepComplete, StepFailed, StepCanceled, Terminated, Error]);
-    pub const DO_STEP: u32 = m(&[StepComplete]);
-    pub const CANCEL_STEP: u32 = 0;
-    pub const STATUS: u32 = m(&[StepComplete, StepFailed, StepCanceled, Terminated]);
+    pub const SET_INPUT_DERIVATIVES: u32 = cs(&[Instantiated, InitializationMode, StepComplete]);
+    pub const GET_OUTPUT_DERIVATIVES: u32 = cs(&[StepComplete, StepFailed, StepCanceled, Terminated, Error]);
+    pub const DO_STEP: u32 = cs(&[StepComplete]);
+    pub const CANCEL_STEP: u32 = cs(&[]);
+    pub const STATUS: u32 = cs(&[StepComplete, StepFailed, StepCanceled, Terminated]);
     // Model Exchange
-    pub const ENTER_EVENT_MODE: u32 = m(&[EventMode, ContinuousTimeMode]);
-    pub const NEW_DISCRETE_STATES: u32 = m(&[EventMode]);
-    pub const ENTER_CONTINUOUS_TIME_MODE: u32 = m(&[EventMode]);
-    pub const COMPLETED_INTEGRATOR_STEP: u32 = m(&[ContinuousTimeMode]);
-    pub const SET_TIME: u32 = m(&[EventMode, ContinuousTimeMode]);
-    pub const SET_CONTINUOUS_STATES: u32 = m(&[ContinuousTimeMode]);
-    pub const GET_DERIVATIVES: u32 = m(&[InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error]);
+    pub const ENTER_EVENT_MODE: u32 = me(&[EventMode, ContinuousTimeMode]);
+    pub const NEW_DISCRETE_STATES: u32 = me(&[EventMode]);
+    pub const ENTER_CONTINUOUS_TIME_MODE: u32 = me(&[EventMode]);
+    pub const COMPLETED_INTEGRATOR_STEP: u32 = me(&[ContinuousTimeMode]);
+    pub const SET_TIME: u32 = me(&[EventMode, ContinuousTimeMode]);
+    pub const SET_CONTINUOUS_STATES: u32 = me(&[ContinuousTimeMode]);
+    pub const GET_DERIVATIVES: u32 = me(&[InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error]);
     pub const GET_CONTINUOUS_STATES: u32 = GET_DERIVATIVES;
-    pub const GET_NOMINALS: u32 = m(&[Instantiated, EventMode, ContinuousTimeMode, Terminated, Error]);
+    pub const GET_NOMINALS: u32 = me(&[Instantiated, EventMode, ContinuousTimeMode, Terminated, Error]);
 }
 
-/// Marks a live instance, so that a stray pointer is refused instead of used.
-const INSTANCE_MAGIC: u64 = 0x4841_4C46_4341_5232; // "HALFCAR2"
+/// The addresses of the live instances: a component pointer is used only if it is one of them,
+/// so that a freed, foreign or stray pointer is refused without being read.
+///
+/// An open-addressing hash table of atomics with linear probing and tombstones (Knuth, TAOCP
+/// vol. 3, 6.4, algorithm L): a look-up reads a few slots without a lock (the communication
+/// step's cost); fmi2Instantiate and fmi2FreeInstance change it under a lock. Entries never move,
+/// so a look-up that runs beside a change on another thread sees its own instance.
+mod registry {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::Mutex;
+
+    /// The most instances alive at once (a power of two).
+    pub const CAPACITY: usize = 4096;
+    const EMPTY: usize = 0;
+    /// A freed slot: a look-up probes past it, an insertion reuses it. No instance is at address 1.
+    const FREED: usize = 1;
+    static SLOTS: [AtomicUsize; CAPACITY] = [const { AtomicUsize::new(EMPTY) }; CAPACITY];
+    static WRITER: Mutex<()> = Mutex::new(());
+
+    /// The first slot to probe for `address` (Fibonacci hashing of the address without its
+    /// alignment bits).
+    #[inline]
+    fn home(address: usize) -> usize {
+        ((address as u64 >> 4).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> (64 - CAPACITY.trailing_zeros())) as usize
+    }
+
+    /// The slot holding `address`, if it is registered.
+    #[inline]
+    fn find(address: usize) -> Option<usize> {
+        let mut slot = home(address);
+        for _ in 0..CAPACITY {
+            match SLOTS[slot].load(Ordering::Acquire) {
+                EMPTY => return None,
+                found if found == address => return Some(slot),
+                _ => slot = (slot + 1) % CAPACITY,
+            }
+        }
+        None
+    }
+
+    #[inline]
+    pub fn contains(address: usize) -> bool {
+        address > FREED && find(address).is_some()
+    }
+
+    /// Registers a new instance; false if `CAPACITY` instances are alive.
+    pub fn insert(address: usize) -> bool {
+        let _writer = WRITER.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        if address <= FREED || find(address).is_some() {
+            return false;
+        }
+        let mut slot = home(address);
+        for _ in 0..CAPACITY {
+            if matches!(SLOTS[slot].load(Ordering::Relaxed), EMPTY | FREED) {
+                SLOTS[slot].store(address, Ordering::Release);
+                return true;
+            }
+            slot = (slot + 1) % CAPACITY;
+        }
+        false
+    }
+
+    /// Unregisters an instance; false if it was not registered.
+    pub fn remove(address: usize) -> bool {
+        let _writer = WRITER.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        match (address > FREED).then(|| find(address)).flatten() {
+            Some(slot) => {
+                SLOTS[slot].store(FREED, Ordering::Release);
+                true
+            }
+            None => false,
+        }
+    }
+}
+
+pub use registry::CAPACITY as MAX_INSTANCES;
 
 /// The importer's logger, with the instance name it logs under.
 struct Logger {
@@ -158,7 +271,6 @@ impl Logger {
 }
 
 pub struct Instance {
-    magic: u64,
     kind: Kind,
     entry: &'static ModelEntry,
     model: Box<dyn Model>,
@@ -240,7 +352,6 @@ impl Instance {
     ) -> Instance {
         let categories_on = vec![logging_on; LOG_CATEGORIES.len()];
         Instance {
-            magic: INSTANCE_MAGIC,
             kind,
             entry,
             model: new_model(entry, resources.as_deref()),
@@ -262,18 +373,48 @@ impl Instance {
         }
     }
 
-    /// The instance behind a component pointer, if it is one of ours and alive.
-    ///
-    /// # Safety
-    /// `component` must be null or a pointer returned by `fmi2Instantiate` that was not freed.
-    pub unsafe fn from_component<'a>(component: fmi2Component) -> Option<&'a mut Instance> {
-        let instance = (component as *mut Instance).as_mut()?;
-        (instance.magic == INSTANCE_MAGIC).then_some(instance)
+    /// Moves the instance to the heap and registers it: the component handed to the importer,
+    /// or None if [`MAX_INSTANCES`] are alive.
+    pub fn register(self) -> Option<fmi2Component> {
+        let pointer = Box::into_raw(Box::new(self));
+        if registry::insert(pointer as usize) {
+            Some(pointer as fmi2Component)
+        } else {
+            // SAFETY: just made by Box::into_raw and never handed out.
+            drop(unsafe { Box::from_raw(pointer) });
+            None
+        }
     }
 
-    /// Invalidates the instance before it is dropped, so a second free is refused.
-    pub fn retire(&mut self) {
-        self.magic = 0;
+    /// The instance behind a component pointer, if it is a live one of ours (the pointer is not
+    /// read otherwise).
+    ///
+    /// # Safety
+    /// No other reference to the instance may be alive (FMI 2.0 forbids concurrent calls on one
+    /// instance).
+    #[inline]
+    pub unsafe fn from_component<'a>(component: fmi2Component) -> Option<&'a mut Instance> {
+        if registry::contains(component as usize) {
+            (component as *mut Instance).as_mut()
+        } else {
+            None
+        }
+    }
+
+    /// Unregisters and drops the instance behind `component` if it is a live one of ours: a
+    /// second free of the same pointer is ignored.
+    ///
+    /// # Safety
+    /// As [`Instance::from_component`].
+    pub unsafe fn free(component: fmi2Component) {
+        if registry::remove(component as usize) {
+            let mut instance = Box::from_raw(component as *mut Instance);
+            instance.retire();
+        }
+    }
+
+    /// Frees the FMU states the instance still owns.
+    fn retire(&mut self) {
         for address in self.snapshots.drain(..) {
             // SAFETY: every address in the list came from Box::into_raw and was not freed.
             drop(unsafe { Box::from_raw(address as *mut Snapshot) });
@@ -316,16 +457,28 @@ impl Instance {
     /// Checks that a call of the group `mask` is allowed now.
     #[inline]
     pub fn check_state(&self, function: &str, mask: u32) -> Result<(), String> {
-        if mask & self.life as u32 != 0 {
+        let bits = self.life as u32 | self.kind as u32;
+        if mask & bits == bits {
             Ok(())
         } else {
-            Err(self.state_refusal(function))
+            Err(self.state_refusal(function, mask))
         }
     }
 
     #[cold]
     #[inline(never)]
-    fn state_refusal(&self, function: &str) -> String {
+    fn state_refusal(&self, function: &str, mask: u32) -> String {
+        if mask & self.kind as u32 == 0 {
+            let other = match self.kind {
+                Kind::CoSimulation => Kind::ModelExchange,
+                Kind::ModelExchange => Kind::CoSimulation,
+            };
+            return format!(
+                "{function} is a {} function: this instance was instantiated for {}",
+                other.name(),
+                self.kind.name()
+            );
+        }
         format!("{function} is not allowed in state {}", self.life.name())
     }
 
@@ -381,13 +534,6 @@ impl Instance {
 
     pub fn exit_initialization_mode(&mut self) -> Result<(), String> {
         self.build_model()?;
-        if self.kind == Kind::ModelExchange && self.model.states().len() != self.info().states.len() {
-            return Err(format!(
-                "the model has {} continuous states, the modelDescription declares {}",
-                self.model.states().len(),
-                self.info().states.len()
-            ));
-        }
         self.refresh_outputs();
         self.life = match self.kind {
             Kind::CoSimulation => LifeState::StepComplete,
@@ -423,6 +569,15 @@ impl Instance {
     fn build_model(&mut self) -> Result<(), String> {
         if !self.model_ready {
             self.model.initialize(&mut self.values).map_err(|e| format!("the parameters are refused: {e}"))?;
+            // A continuous-time FMU's modelDescription declares its states (Model Exchange's x,
+            // state variables of both kinds): a model with another number cannot be served.
+            let (built, declared) = (self.model.states().len(), self.info().states.len());
+            if self.info().model_exchange && built != declared {
+                return Err(format!(
+                    "the parameters are refused: they give a model of {built} continuous states, the \
+                     modelDescription declares {declared}"
+                ));
+            }
             self.model_ready = true;
             self.outputs_dirty = true;
         }
@@ -639,7 +794,7 @@ impl Instance {
                 *slot = self.values.real(*vr as usize);
             }
             if stored {
-                return Ok(());
+                return self.check_finite(vrs, out);
             }
         }
         let mut wants_state_values = false;
@@ -661,7 +816,27 @@ impl Instance {
         for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
             *slot = self.values.real(*vr as usize);
         }
-        Ok(())
+        self.check_finite(vrs, out)
+    }
+
+    /// Refuses values read for `vrs` of which one is not finite, naming the first such variable
+    /// (a model whose states or inputs overflow gives no value).
+    #[inline]
+    fn check_finite(&self, vrs: &[fmi2ValueReference], values: &[f64]) -> Result<(), String> {
+        if all_finite(values) {
+            Ok(())
+        } else {
+            Err(self.not_finite(vrs.iter().map(|vr| *vr as usize), values))
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn not_finite(&self, vrs: impl Iterator<Item = usize>, values: &[f64]) -> String {
+        let (vr, value) =
+            vrs.zip(values).find(|(_, v)| !v.is_finite()).map_or((usize::MAX, f64::NAN), |(r, v)| (r, *v));
+        let name = self.info().variables.get(vr).map_or("?", |v| v.name);
+        format!("{name} = {value} is not finite at t = {}: the model cannot be evaluated there", self.time)
     }
 
     /// Why `vr` is not a variable of type `expected` (the error of [`Instance::variable`]).
@@ -766,7 +941,13 @@ impl Instance {
             // A state's derivative is known generically; other outputs ask the model.
             let from_state = info.states.iter().position(|s| *s == vr).map(|i| self.values.real(info.derivatives[i]));
             *slot = match from_state.or_else(|| self.model.output_derivative(self.time, &self.values, vr)) {
-                Some(value) => value,
+                Some(value) if value.is_finite() => value,
+                Some(value) => {
+                    return Err(format!(
+                        "the derivative of {} = {value} is not finite at t = {}: the model cannot be evaluated there",
+                        variable.name, self.time
+                    ))
+                }
                 None => return Err(format!("the derivative of '{}' is not available", variable.name)),
             };
         }
@@ -828,8 +1009,11 @@ impl Instance {
         Ok(())
     }
 
-    pub fn get_continuous_states(&self, out: &mut [f64]) -> Result<(), String> {
+    /// fmi2GetContinuousStates; in Initialization Mode the model is built from the parameters
+    /// first (its states are the start values).
+    pub fn get_continuous_states(&mut self, out: &mut [f64]) -> Result<(), String> {
         self.check_state_count(out.len())?;
+        self.build_model()?;
         out.copy_from_slice(self.model.states());
         Ok(())
     }
@@ -838,6 +1022,9 @@ impl Instance {
         self.check_state_count(out.len())?;
         self.build_model()?;
         self.model.derivatives(self.time, self.model.states(), &self.values, out);
+        if !all_finite(out) {
+            return Err(self.not_finite(self.info().derivatives.iter().copied(), out));
+        }
         Ok(())
     }
 
@@ -864,6 +1051,7 @@ impl Instance {
 
     fn snapshot(&self) -> Snapshot {
         Snapshot {
+            kind: self.kind,
             values: self.values.clone(),
             states: self.model.states().to_vec(),
             model: Some(self.model.clone_box()),
@@ -949,6 +1137,7 @@ impl Instance {
 
     pub fn deserialize_fmu_state(&mut self, bytes: &[u8]) -> Result<fmi2FMUstate, String> {
         let snapshot = state::deserialize(self.info(), bytes)?;
+        state::validate(self.info(), self.kind, &snapshot)?;
         Ok(self.keep_snapshot(snapshot))
     }
 }

@@ -5,23 +5,27 @@
 //! ```text
 //! magic "HCFMI2ST" | format version u32 | GUID length u32 | GUID bytes | payload length u64 |
 //! payload | FNV-1a 64 checksum of everything before it (u64)
-//! payload = life u32 | model_ready u8 | time f64 | has_stop u8 | stop_time f64 |
+//! payload = life u32 | kind u8 (fmi2Type) | model_ready u8 | time f64 | has_stop u8 | stop_time f64 |
 //!           value count u32 | (tag u8, value)* | input derivative per value f64* |
 //!           state count u32 | f64*
 //! ```
-//! All numbers little-endian. A truncated, corrupted or foreign blob is refused with the reason.
+//! All numbers little-endian. A truncated, corrupted or foreign blob is refused with the reason;
+//! so is one whose content no sequence of calls can produce ([`validate`]): of the other kind,
+//! in a state of the other kind's state machine, at a non-finite time, with a parameter or input
+//! the setters would refuse, a non-finite input derivative or state.
 
-use super::instance::LifeState;
-use super::variables::Values;
-use super::variables::{ModelInfo, Value};
+use super::instance::{Kind, LifeState};
+use super::types::{fmi2CoSimulation, fmi2ModelExchange};
+use super::variables::{Causality, ModelInfo, Value, Values, VarType, Variability};
 use crate::model::Model;
 
 const MAGIC: &[u8; 8] = b"HCFMI2ST";
-const FORMAT_VERSION: u32 = 3;
+const FORMAT_VERSION: u32 = 4;
 
 /// What fmi2GetFMUstate captures. `model` is a clone of the live model (so a restored state
 /// continues bit for bit); a de-serialized snapshot has none and is rebuilt from its values.
 pub struct Snapshot {
+    pub kind: Kind,
     pub values: Values,
     pub states: Vec<f64>,
     pub model: Option<Box<dyn Model>>,
@@ -38,6 +42,11 @@ fn fnv1a(bytes: &[u8]) -> u64 {
 pub fn serialize(info: &ModelInfo, snapshot: &Snapshot) -> Vec<u8> {
     let mut payload = Vec::new();
     payload.extend((snapshot.life as u32).to_le_bytes());
+    let kind = match snapshot.kind {
+        Kind::CoSimulation => fmi2CoSimulation,
+        Kind::ModelExchange => fmi2ModelExchange,
+    };
+    payload.push(kind as u8);
     payload.push(u8::from(snapshot.model_ready));
     payload.extend(snapshot.time.to_le_bytes());
     payload.push(u8::from(snapshot.stop_time.is_some()));
@@ -153,6 +162,11 @@ pub fn deserialize(info: &ModelInfo, bytes: &[u8]) -> Result<Snapshot, String> {
 
     let life = reader.u32().map_err(invalid)?;
     let life = LifeState::from_code(life).ok_or_else(|| invalid(format!("unknown instance state {life}")))?;
+    let kind = match i32::from(reader.u8().map_err(invalid)?) {
+        k if k == fmi2CoSimulation => Kind::CoSimulation,
+        k if k == fmi2ModelExchange => Kind::ModelExchange,
+        other => return Err(invalid(format!("unknown instance kind {other}"))),
+    };
     let model_ready = reader.u8().map_err(invalid)? != 0;
     let time = reader.f64().map_err(invalid)?;
     let has_stop = reader.u8().map_err(invalid)? != 0;
@@ -188,5 +202,53 @@ pub fn deserialize(info: &ModelInfo, bytes: &[u8]) -> Result<Snapshot, String> {
     if reader.at != body.len() {
         return Err(invalid(format!("{} bytes left over", body.len() - reader.at)));
     }
-    Ok(Snapshot { values, states, model: None, life, time, stop_time: has_stop.then_some(stop), model_ready })
+    Ok(Snapshot { kind, values, states, model: None, life, time, stop_time: has_stop.then_some(stop), model_ready })
+}
+
+/// Refuses a snapshot (de-serialized: crafted or from another instance) that the instance
+/// `kind` of `info` could not have made: the checks of fmi2Instantiate (kind), of the state
+/// machine, of fmi2SetupExperiment / fmi2DoStep (time), and of fmi2SetReal / fmi2SetInteger /
+/// fmi2SetRealInputDerivatives on every parameter, input and input derivative; every state finite.
+pub fn validate(info: &ModelInfo, kind: Kind, snapshot: &Snapshot) -> Result<(), String> {
+    let invalid = |why: String| Err(format!("the FMU state is refused: {why}"));
+    if snapshot.kind != kind {
+        return invalid(format!(
+            "it is a state of a {} instance, this instance was instantiated for {}",
+            snapshot.kind.name(),
+            kind.name()
+        ));
+    }
+    if !kind.lives_in(snapshot.life) {
+        return invalid(format!("state {} is not one of the {} state machine", snapshot.life.name(), kind.name()));
+    }
+    let time = snapshot.time;
+    if !time.is_finite() {
+        return invalid(format!("its time {time} is not finite"));
+    }
+    if let Some(stop) = snapshot.stop_time {
+        if !stop.is_finite() || time > stop + 1e-9 * stop.abs().max(1.0) {
+            return invalid(format!("its stop time {stop} is not finite or lies before its time {time}"));
+        }
+    }
+    for (vr, variable) in info.variables.iter().enumerate() {
+        let settable = matches!(variable.causality, Causality::Parameter | Causality::Input);
+        let checked = match variable.var_type {
+            VarType::Real if settable => variable.check_range(snapshot.values.real(vr)),
+            VarType::Integer if settable => variable.check_range(f64::from(snapshot.values.integer(vr))),
+            _ => Ok(()),
+        };
+        checked.or_else(invalid)?;
+        let rate = snapshot.values.rate(vr);
+        let ramped_input = variable.causality == Causality::Input && variable.variability == Variability::Continuous;
+        if !rate.is_finite() || (rate != 0.0 && !ramped_input) {
+            return invalid(format!(
+                "the input derivative {rate} of {} is not one fmi2SetRealInputDerivatives accepts",
+                variable.name
+            ));
+        }
+    }
+    if let Some(bad) = snapshot.states.iter().find(|x| !x.is_finite()) {
+        return invalid(format!("a continuous state is {bad}"));
+    }
+    Ok(())
 }
