@@ -139,6 +139,9 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
             }
             _ => {}
         }
+        if !VALUE_OPTIONS.contains(&flag) {
+            return Err(format!("unknown option {flag} (see --help)"));
+        }
         let value = args.get(i + 1).ok_or_else(|| format!("{flag} needs a value (see --help)"))?;
         let number = || match value.parse::<f64>() {
             Ok(v) if v.is_finite() => Ok(v),
@@ -169,6 +172,12 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
         }
         i += 2;
     }
+    // The plant's own checks (its declared ranges), once here rather than once per run.
+    for (name, value) in &options.plant_parameters {
+        if let Some(variable) = PLANT_VARIABLES.iter().find(|v| v.name == name) {
+            variable.check_range(*value).map_err(|e| format!("--{}: {e}", name.replace('_', "-")))?;
+        }
+    }
     if let Some(step) = options.step {
         if !(step > 0.0 && step < options.end) {
             return Err(format!("--step {step} must be positive and below --end {}", options.end));
@@ -184,6 +193,74 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
         return Err("--jobs must be at least 1".into());
     }
     Ok(Some(options))
+}
+
+/// The options that take a value.
+const VALUE_OPTIONS: [&str; 11] = [
+    "--fmu-dir",
+    "--out",
+    "--step",
+    "--end",
+    "--record",
+    "--jobs",
+    "--controllers",
+    "--speed",
+    "--bump-height",
+    "--bump-length",
+    "--bump-time",
+];
+
+/// The most communication steps of one run: the master keeps |x_b| of every step (8 bytes each)
+/// for the settling time, so this bounds its memory (160 MB).
+const MAX_STEPS: f64 = 2e7;
+/// The most rows of one run's trace (about 40 Reals each: 320 MB).
+const MAX_RECORDED: f64 = 1e6;
+/// The longest communication step that resolves the bump: a tenth of the time a wheel is on it.
+const BUMP_SAMPLES: f64 = 10.0;
+
+/// Refuses runs whose memory would not be bounded, and returns the warnings on runs whose table
+/// cannot mean what it says (undersampled bump, bump outside the run), with whether the bump is
+/// undersampled.
+fn check_runs(options: &Options, jobs: &[Option<String>]) -> Result<(Vec<String>, bool), String> {
+    let steps: Vec<f64> = jobs.iter().map(|job| step_for(options, job.as_deref()).0).collect();
+    let smallest = steps.iter().copied().fold(f64::INFINITY, f64::min);
+    let largest = steps.iter().copied().fold(0.0, f64::max);
+    let end = options.end;
+    if end / smallest > MAX_STEPS {
+        return Err(format!(
+            "--end {end} s at a step of {smallest} s is {:.3e} communication steps per run: at most {MAX_STEPS:e} (memory)",
+            end / smallest
+        ));
+    }
+    if end / options.record.max(smallest) > MAX_RECORDED {
+        return Err(format!(
+            "--end {end} s recorded every {} s is {:.3e} trace rows per run: at most {MAX_RECORDED:e}; raise --record",
+            options.record,
+            end / options.record.max(smallest)
+        ));
+    }
+    let mut warnings = Vec::new();
+    let speed = plant_parameter(options, "speed");
+    let on_bump = plant_parameter(options, "bump_length") / speed;
+    let front = plant_parameter(options, "bump_time");
+    let rear_leaves = front + (plant_parameter(options, "b1") + plant_parameter(options, "b2")) / speed + on_bump;
+    if end <= front {
+        warnings.push(format!(
+            "the front wheel meets the bump at t = {front} s, at or after --end {end} s: the runs see no bump and the table shows none"
+        ));
+    } else if end < rear_leaves {
+        warnings.push(format!(
+            "the rear wheel leaves the bump at t = {rear_leaves:.4} s, after --end {end} s: the table covers part of the bump"
+        ));
+    }
+    let undersampled = largest > on_bump / BUMP_SAMPLES;
+    if undersampled {
+        warnings.push(format!(
+            "a communication step of {largest} s is longer than a tenth of the {on_bump:.4} s a wheel is on the bump: \
+             the bump is undersampled and the table does not describe the response to it"
+        ));
+    }
+    Ok((warnings, undersampled))
 }
 
 /// A plant parameter as the run uses it: the override, else the modelDescription default.
@@ -316,6 +393,10 @@ fn run(options: &Options) -> Result<bool, String> {
     if jobs.is_empty() {
         return Err("nothing to run".into());
     }
+    let (warnings, undersampled) = check_runs(options, &jobs)?;
+    for warning in &warnings {
+        eprintln!("halfcar: warning: {warning}");
+    }
     println!(
         "bump: H = {} m, L = {} m, v = {:.4} m/s ({:.1} km/h), front wheel at t = {} s, rear {:.4} s later; end {} s",
         plant_parameter(options, "bump_height"),
@@ -393,7 +474,8 @@ fn run(options: &Options) -> Result<bool, String> {
     let paper_bump =
         ["speed", "bump_height", "bump_length"].iter().all(|n| !options.plant_parameters.iter().any(|(m, _)| m == n));
     let open_loop = rows.iter().find(|r| r.controller.is_none() && r.diverged_at.is_none());
-    if let Some(open) = open_loop.filter(|_| paper_bump && options.end >= plant_parameter(options, "bump_time") + 1.0) {
+    let whole_bump = options.end >= plant_parameter(options, "bump_time") + 1.0 && !undersampled;
+    if let Some(open) = open_loop.filter(|_| paper_bump && whole_bump) {
         println!(
             "The paper (Fig. 3) says the uncontrolled body moves \"approximately 7 cm\" over this bump; the model\n\
              it prints gives {:.3} mm, about {:.0} times less (docs/REPRODUCTION.md).",
@@ -411,6 +493,13 @@ fn run(options: &Options) -> Result<bool, String> {
 }
 
 fn main() {
+    // A closed pipe (`halfcar | head`) ends the program quietly, as it does every Unix filter,
+    // instead of making the next print panic (Rust ignores SIGPIPE by default).
+    #[cfg(unix)]
+    // SAFETY: restores the default disposition before any other thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let args: Vec<String> = std::env::args().skip(1).collect();
     match parse(&args) {
         Ok(None) => print!("{}", help()),
