@@ -389,8 +389,17 @@ impl<T> TransitionCache<T> {
         let key = tau.to_bits();
         match self.entries.iter().position(|(k, t, _)| *k == kind && *t == key) {
             Some(index) => Ok(&self.entries[index].2),
-            None => Ok(self.insert(kind, key, compute()?)),
+            None => self.try_insert(kind, key, compute),
         }
+    }
+
+    /// The miss of [`TransitionCache::try_get_or_compute`], out of line: a hit pays nothing for
+    /// the computation or its error.
+    #[cold]
+    #[inline(never)]
+    fn try_insert(&mut self, kind: u64, key: u64, compute: impl FnOnce() -> Result<T, String>) -> Result<&T, String> {
+        let value = compute()?;
+        Ok(self.insert(kind, key, value))
     }
 
     #[cold]

@@ -788,13 +788,17 @@ impl Instance {
                 self.refresh_outputs();
             }
             let mut stored = true;
+            // 0 v is 0 for a finite v, NaN otherwise: one sum tells whether every value is finite.
+            let mut zero = 0.0;
             for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
                 let access = self.real_access.get(*vr as usize).copied().unwrap_or(RealAccess::NotReal);
                 stored &= access >= RealAccess::Plain;
-                *slot = self.values.real(*vr as usize);
+                let value = self.values.real(*vr as usize);
+                zero += value * 0.0;
+                *slot = value;
             }
             if stored {
-                return self.check_finite(vrs, out);
+                return if zero == 0.0 { Ok(()) } else { Err(self.not_finite(vrs.iter().map(|vr| *vr as usize), out)) };
             }
         }
         let mut wants_state_values = false;
