@@ -231,3 +231,26 @@ fn the_central_controller_says_why_a_gamma_fails() {
     }
     assert!(central_controller(&p, 0.0731).is_ok());
 }
+
+/// Skogestad's weight ((s / M^(1/n) + omega_B) / (s + omega_B A^(1/n)))^n = (1/M) ((s + omega_B
+/// M^(1/n)) / (s + omega_B A^(1/n)))^n: eq. (10) prints its n = 3 case, 0.066667 (s + 11.45)^3 /
+/// (s + 0.2154)^3 for M = 15, A = 1e-4, omega_B = 4.643 rad/s (the gain to its 5 digits; the zero
+/// 11.4506 and the pole 0.21551 to 1e-3: the paper rounded them from slightly different omega_B),
+/// and |w| -> 1/M at high frequency, 1/A at s = 0, for every n.
+#[test]
+fn skogestad_weight_is_eq_10_for_its_parameters() {
+    use halfcar_fmu::design::hinf::Weight;
+    let w = Weight::skogestad(15.0, 1e-4, 4.643, 3).unwrap();
+    println!("{w:?}");
+    assert!((w.gain - 0.066_667).abs() < 5e-7, "{w:?}");
+    assert!((w.zero / 11.45 - 1.0).abs() < 1e-3 && (w.pole / 0.2154 - 1.0).abs() < 1e-3, "{w:?}");
+    for n in 1..=4 {
+        let w = Weight::skogestad(2.0, 1e-8, 1e4, n).unwrap();
+        let high = w.evaluate(C64::new(0.0, 1e12)).norm();
+        let low = w.evaluate(C64::new(0.0, 0.0)).norm();
+        assert!(
+            (high * 2.0 - 1.0).abs() < 1e-6 && (low * 1e-8 - 1.0).abs() < 1e-9,
+            "n = {n}: |w(inf)| {high}, |w(0)| {low}"
+        );
+    }
+}

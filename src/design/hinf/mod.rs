@@ -43,7 +43,6 @@ pub struct Weight {
 }
 
 impl Weight {
-
     /// Skogestad's performance weight ((s / M^(1/n) + omega_B) / (s + omega_B A^(1/n)))^n:
     /// |w| -> 1/M at high frequency (|S| <= gamma M there), 1/A at s = 0, crossing 1 near
     /// omega_B. Eq. (10) is M = 15, A = 1e-4, omega_B = 4.643 rad/s, n = 3.
@@ -66,11 +65,12 @@ impl Weight {
         Ok(Weight::skogestad_unchecked(m, a, omega_b, n))
     }
 
-    /// gain 1 / M^(1/n), zero omega_B M^(1/n), pole omega_B A^(1/n).
+    /// ((s / M^(1/n) + omega_B) / (s + omega_B A^(1/n)))^n = (1 / M) ((s + omega_B M^(1/n)) /
+    /// (s + omega_B A^(1/n)))^n: gain 1 / M, zero omega_B M^(1/n), pole omega_B A^(1/n).
     fn skogestad_unchecked(m: f64, a: f64, omega_b: f64, n: usize) -> Weight {
         let order = count_f64(n);
         let (mn, an) = (m.powf(1.0 / order), a.powf(1.0 / order));
-        Weight { gain: 1.0 / mn, zero: omega_b * mn, pole: omega_b * an, order: n }
+        Weight { gain: 1.0 / m, zero: omega_b * mn, pole: omega_b * an, order: n }
     }
 
     /// # Errors
