@@ -162,6 +162,25 @@ pub(crate) fn care(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>) -> Resu
     }
     let g = (g + g.transpose()) * 0.5;
     let q = (q + q.transpose()) * 0.5;
+    // Q = 0 and A stable: X = 0 solves the equation and A - G 0 = A is stable, so it is the
+    // stabilizing solution. (The Y equation of every plant with D21 square and invertible is of this
+    // kind, `super::synthesis`; its
+    // Hamiltonian's stable subspace, [I; 0], is what the sign function below computes least
+    // accurately when A is far from normal, and a residual relative to terms that all vanish
+    // checks nothing.)
+    if q.iter().all(|v| *v == 0.0) {
+        let abscissa =
+            eigenvalues(a).map_err(|e| e.context("care: A"))?.iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max);
+        if abscissa < 0.0 {
+            return Ok(CareSolution {
+                x: DMatrix::zeros(n, n),
+                relative_residual: 0.0,
+                closed_loop_abscissa: abscissa,
+                sign_iterations: 0,
+                newton_steps: 0,
+            });
+        }
+    }
     // 1. symplectic balancing: x = T x~, A~ = T^-1 A T, G~ = T^-1 G T^-1, Q~ = T Q T, X = T^-1 X~ T^-1.
     let s = balancing_scales(&hamiltonian(a, &g, &q));
     let t: Vec<f64> = (0..n).map(|i| pow2((s[i] / s[n + i]).sqrt())).collect();

@@ -204,7 +204,10 @@ pub fn central_controller(plant: &GeneralizedPlant, gamma: f64) -> Result<HinfCo
     // Y: the dual, A_y = A' - C' R~^-1 D.1 B1'
     let a_y = a.transpose() - c.transpose() * &rti * &d_1 * b1.transpose();
     let g_y = c.transpose() * &rti * &c;
-    let q_y = b1 * b1.transpose() - b1 * d_1.transpose() * &rti * &d_1 * b1.transpose();
+    // Q_y = B1 (I - D.1' R~^-1 D.1) B1' is exactly zero for D21 square and invertible: R~ [0; D21'^-1]
+    // = D.1 D21' D21'^-1 - diag(gamma^2 I, 0) [0; .] = D.1, so D.1' R~^-1 D.1 = D21' D21'^-1 = I.
+    // Computed, it is a rounding-level remainder that the Y solver would have to treat as data.
+    let q_y = DMatrix::zeros(n, n);
     let ys = care(&a_y, &g_y, &q_y).map_err(|e| e.context(format!("Y Riccati at gamma = {gamma:.6e}")))?;
     let (x, y) = (&xs.x, &ys.x);
     let (mx, my) = (sym_min_eig_scaled(x), sym_min_eig_scaled(y));
