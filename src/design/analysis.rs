@@ -5,7 +5,7 @@
 //! co-simulation at step h.
 
 use super::interconnect::closed_loop;
-use super::linalg::eigenvalues;
+use super::linalg::{balancing_scales, eigenvalues};
 use super::transfer::{evaluate, margins, Margins, C64};
 use super::{Controller, DesignError};
 use crate::lti::StateSpace;
@@ -167,12 +167,21 @@ pub fn analyze_poles(
 /// plant and controller hold their inputs over the step (zero-order hold), the controller's
 /// output at t_k is computed from the plant output at t_k (feedthrough included):
 /// x_(k+1) = Phi_p x_k + Gamma_p u_k, x_c,(k+1) = Phi_c x_c,k + Gamma_c z_k,
-/// u_k = C_c x_c,k + D_z z_k, z_k = M x_k (references zero). Returns its transition matrix.
+/// u_k = C_c x_c,k + D_z z_k, z_k = M x_k (references zero). Returns its transition matrix T in
+/// the delta form (T - I) / h (Middleton and Goodwin, "Digital Control and Estimation: A Unified
+/// Approach", 1990): with S = int_0^h e^(A s) ds, Phi = I + A S and Gamma = S B, so
+///
+/// ```text
+/// (T - I) / h = [A_p S_p + S_p B_p D_z M,  S_p B_p C_c;  S_c B_z M,  A_c S_c] / h
+/// ```
+///
+/// without the cancellation of Phi - I, which leaves only eps / (|A| h) of the slow modes' relative
+/// accuracy at a small step.
 ///
 /// # Errors
 /// [`DesignError::InvalidSpecification`] if the controller does not fit the plant,
 /// [`DesignError::NumericalFailure`] if the transition is not finite.
-pub(crate) fn sampled_closed_loop(
+pub(crate) fn sampled_closed_loop_delta(
     plant: &StateSpace,
     controller: &Controller,
     h: f64,
@@ -187,31 +196,51 @@ pub(crate) fn sampled_closed_loop(
     if m.ncols() != n || k.outputs() != nu || k.inputs() < nz {
         return Err(DesignError::invalid("the controller does not fit the plant (dimensions)"));
     }
-    let tp = exosystem_transition(plant.a(), plant.b(), &DMatrix::zeros(nu, nu), h);
-    let (phi_p, gamma_p) = (tp.columns(0, n).into_owned(), tp.columns(n, nu).into_owned());
+    // S = int_0^h e^(A s) ds: the Gamma of the input I (the columns after Phi), computed for the
+    // balanced D^-1 A D (powers of two) and mapped back, S = D S~ D^-1: accurate entry by entry
+    // for a controller with gains near 1e12.
+    let integral = |a: &DMatrix<f64>| {
+        let size = a.nrows();
+        let d = balancing_scales(a);
+        let balanced = DMatrix::from_fn(size, size, |i, j| a[(i, j)] * d[j] / d[i]);
+        let s = exosystem_transition(&balanced, &DMatrix::identity(size, size), &DMatrix::zeros(size, size), h)
+            .columns(size, size)
+            .into_owned();
+        DMatrix::from_fn(size, size, |i, j| s[(i, j)] * d[i] / d[j])
+    };
+    let sp = integral(plant.a());
+    let sc = integral(k.a());
+    let gamma_p = &sp * plant.b();
     let bz = k.b().columns(0, nz).into_owned();
     let dz = k.d().columns(0, nz).into_owned();
-    let tc = exosystem_transition(k.a(), &bz, &DMatrix::zeros(nz, nz), h);
-    let (phi_c, gamma_c) = (tc.columns(0, nc).into_owned(), tc.columns(nc, nz).into_owned());
     let mut t = DMatrix::zeros(n + nc, n + nc);
-    t.view_mut((0, 0), (n, n)).copy_from(&(&phi_p + &gamma_p * &dz * m));
-    t.view_mut((0, n), (n, nc)).copy_from(&(&gamma_p * k.c()));
-    t.view_mut((n, 0), (nc, n)).copy_from(&(&gamma_c * m));
-    t.view_mut((n, n), (nc, nc)).copy_from(&phi_c);
+    t.view_mut((0, 0), (n, n)).copy_from(&((plant.a() * &sp + &gamma_p * &dz * m) / h));
+    t.view_mut((0, n), (n, nc)).copy_from(&(&gamma_p * k.c() / h));
+    t.view_mut((n, 0), (nc, n)).copy_from(&(&sc * &bz * m / h));
+    t.view_mut((n, n), (nc, nc)).copy_from(&(k.a() * &sc / h));
     if t.iter().any(|v| !v.is_finite()) {
         return Err(DesignError::numerical("the sampled closed loop is not finite"));
     }
     Ok(t)
 }
 
-/// The poles of the sampled closed loop mapped back to the s-plane, ln(lambda) / h, by decreasing
-/// real part: a positive real part means the co-simulation at step h is unstable.
+/// The poles of the sampled closed loop mapped back to the s-plane, ln(lambda) / h with
+/// lambda = 1 + h mu for the eigenvalues mu of the delta form ([`sampled_closed_loop_delta`]),
+/// ln(1 + h mu) evaluated without cancellation; by decreasing real part: a positive real part
+/// means the co-simulation at step h is unstable.
 ///
 /// # Errors
-/// As [`sampled_closed_loop`] and [`eigenvalues`].
+/// As [`sampled_closed_loop_delta`] and [`eigenvalues`].
 pub fn sampled_poles(plant: &StateSpace, controller: &Controller, h: f64) -> Result<Vec<C64>, DesignError> {
-    let t = sampled_closed_loop(plant, controller, h)?;
-    let mut poles: Vec<C64> = eigenvalues(&t)?.into_iter().map(|z| z.ln() / h).collect();
+    let t = sampled_closed_loop_delta(plant, controller, h)?;
+    let mut poles: Vec<C64> = eigenvalues(&t)?
+        .into_iter()
+        .map(|mu| {
+            // ln(1 + z), z = h mu: ln|1 + z| = log1p(2 x + x^2 + y^2) / 2, arg(1 + z) = atan2(y, 1 + x)
+            let (x, y) = (h * mu.re, h * mu.im);
+            C64::new(0.5 * (2.0 * x + x * x + y * y).ln_1p(), y.atan2(1.0 + x)) / h
+        })
+        .collect();
     poles.sort_by(|x, y| y.re.total_cmp(&x.re).then(y.im.total_cmp(&x.im)));
     Ok(poles)
 }
