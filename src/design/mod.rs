@@ -21,8 +21,10 @@
 //!   bisection, model reduction, the centralized and decentralized H-infinity designs.
 //! - [`analysis`]: closed-loop poles, slowest pole, the pole nearest the wheel-hop frequency,
 //!   margins per loop, and the sampled-data loop of a co-simulation at step h (`sampled_poles`).
+//! - [`bump`]: the exact response of a (closed-loop) system to the road bump of eq. (1).
 
 pub mod analysis;
+pub mod bump;
 pub mod centralized_pi;
 mod error;
 pub mod hinf;
