@@ -131,7 +131,13 @@ fn main() -> Result<(), String> {
             Some(c) => {
                 let plant_fmu = LoadedFmu::load(&plant)?;
                 let controller_fmu = LoadedFmu::load(&fmu_dir.join(format!("{c}.fmu")))?;
-                let scenario = Scenario { step: h, end_time: end, plant_parameters: Vec::new(), record_every: 1000 };
+                let scenario = Scenario {
+                    step: h,
+                    end_time: end,
+                    plant_parameters: Vec::new(),
+                    controller_parameters: Vec::new(),
+                    record_every: 1000,
+                };
                 let started = Instant::now();
                 let run = run_bump(&plant_fmu, Some(&controller_fmu), &scenario, |_| 1.0)?;
                 let seconds = started.elapsed().as_secs_f64();

@@ -157,6 +157,8 @@ type GetRealFn = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, 
 type GetIntegerFn =
     unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Integer) -> fmi2Status;
 type SetRealFn = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Real) -> fmi2Status;
+type SetIntegerFn =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer) -> fmi2Status;
 type InstantiateFn = unsafe extern "C" fn(
     fmi2String,
     fmi2Type,
@@ -183,6 +185,7 @@ struct Functions {
     get_real: GetRealFn,
     get_integer: GetIntegerFn,
     set_real: SetRealFn,
+    set_integer: SetIntegerFn,
     do_step: DoStepFn,
 }
 
@@ -259,6 +262,7 @@ impl LoadedFmu {
                 get_real: std::mem::transmute::<*mut c_void, GetRealFn>(symbol("fmi2GetReal")?),
                 get_integer: std::mem::transmute::<*mut c_void, GetIntegerFn>(symbol("fmi2GetInteger")?),
                 set_real: std::mem::transmute::<*mut c_void, SetRealFn>(symbol("fmi2SetReal")?),
+                set_integer: std::mem::transmute::<*mut c_void, SetIntegerFn>(symbol("fmi2SetInteger")?),
                 do_step: std::mem::transmute::<*mut c_void, DoStepFn>(symbol("fmi2DoStep")?),
             }
         };
@@ -355,10 +359,40 @@ impl Slave<'_> {
         unsafe {
             self.check("fmi2SetupExperiment", (f.setup_experiment)(self.component, 0, 0.0, start_time, 0, 0.0))?;
             for (name, value) in parameters {
-                self.set(&[self.fmu.description.reference(name)?], &[*value])?;
+                self.set_parameter(name, *value)?;
             }
             self.check("fmi2EnterInitializationMode", (f.enter_initialization_mode)(self.component))?;
             self.check("fmi2ExitInitializationMode", (f.exit_initialization_mode)(self.component))
+        }
+    }
+
+    /// Sets the variable `name` by its type: fmi2SetReal for a Real, fmi2SetInteger for an Integer
+    /// (`value` must be a whole number in range); a Boolean or String variable is refused.
+    pub fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), String> {
+        let description = &self.fmu.description;
+        let variable = description
+            .all
+            .iter()
+            .find(|v| v.name == name)
+            .ok_or_else(|| format!("{} has no variable '{name}'", description.model_identifier))?;
+        let reference = variable.value_reference;
+        match variable.var_type {
+            VariableType::Real => self.set(&[reference], &[value]),
+            VariableType::Integer => {
+                #[allow(clippy::cast_possible_truncation)] // checked: whole and within the i32 range
+                let whole = (value.fract() == 0.0 && value.abs() <= f64::from(fmi2Integer::MAX))
+                    .then_some(value as fmi2Integer);
+                let integer = whole.ok_or_else(|| {
+                    format!("{}.{name} is an Integer: {value} is not a whole number", description.model_identifier)
+                })?;
+                // SAFETY: one reference, one value.
+                let status = unsafe { (self.fmu.functions.set_integer)(self.component, &reference, 1, &integer) };
+                self.check("fmi2SetInteger", status)
+            }
+            VariableType::Boolean | VariableType::Other => Err(format!(
+                "{}.{name} is not a Real or an Integer: this master sets only those",
+                description.model_identifier
+            )),
         }
     }
 

@@ -36,6 +36,9 @@ pub struct Scenario {
     pub step: f64,
     pub end_time: f64,
     pub plant_parameters: Vec<(String, f64)>,
+    /// Parameters of the controller FMU (Real or Integer, by name), set before its initialization
+    /// after the plant parameters it shares with the plant.
+    pub controller_parameters: Vec<(String, f64)>,
     /// Keep every `record_every`-th communication point in the trace (and the last one); the
     /// figures of `Run::summary` use every point all the same. 0 or 1: keep all.
     pub record_every: usize,
@@ -173,8 +176,9 @@ pub fn run_bump(
         Some(fmu) => {
             let mut slave = fmu.instantiate("controller")?;
             // The controller designs for the same vehicle: pass it the plant parameters it knows.
-            let shared: Vec<(&str, f64)> =
+            let mut shared: Vec<(&str, f64)> =
                 parameters.iter().filter(|(n, _)| slave.description().variables.contains_key(*n)).copied().collect();
+            shared.extend(scenario.controller_parameters.iter().map(|(n, v)| (n.as_str(), *v)));
             slave.initialize(0.0, &shared)?;
             controller_parameters = slave.calculated_parameters()?;
             Some(slave)

@@ -44,6 +44,9 @@ OPTIONS:
   --jobs N             runs in parallel (default: the number of CPUs)
   --no-plots           write no PNG
   --fmu-dir DIR        where the packaged FMUs are (default: fmu)
+  --set FMU.NAME=VALUE a parameter of one FMU (Real, or Integer such as DecentralizedHinf.preset=2),
+                       set before its initialization; repeatable. HalfCar.NAME sets a plant
+                       parameter, which the controllers that share it get too (like --speed)
   -h, --help           this text
 
 DEFAULT COMMUNICATION STEPS, and how far the loop is from the continuous-time reference there
@@ -87,6 +90,8 @@ pub struct Options {
     plots: bool,
     jobs: usize,
     plant_parameters: Vec<(String, f64)>,
+    /// --set: (controller model identifier, parameter, value).
+    controller_parameters: Vec<(String, String, f64)>,
 }
 
 fn parse(args: &[String]) -> Result<Option<Options>, String> {
@@ -101,6 +106,7 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
         plots: true,
         jobs: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
         plant_parameters: Vec::new(),
+        controller_parameters: Vec::new(),
     };
     let mut i = 0;
     while i < args.len() {
@@ -145,6 +151,14 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
             "--bump-height" => options.plant_parameters.push(("bump_height".into(), number()?)),
             "--bump-length" => options.plant_parameters.push(("bump_length".into(), number()?)),
             "--bump-time" => options.plant_parameters.push(("bump_time".into(), number()?)),
+            "--set" => {
+                let (fmu, name, v) = parse_setting(value)?;
+                if fmu == "HalfCar" {
+                    options.plant_parameters.push((name, v));
+                } else {
+                    options.controller_parameters.push((fmu, name, v));
+                }
+            }
             _ => return Err(format!("unknown option {flag} (see --help)")),
         }
         i += 2;
@@ -164,6 +178,21 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
         return Err("--jobs must be at least 1".into());
     }
     Ok(Some(options))
+}
+
+/// `FMU.NAME=VALUE` of --set.
+fn parse_setting(text: &str) -> Result<(String, String, f64), String> {
+    let bad = || format!("--set: '{text}' is not FMU.NAME=VALUE (e.g. DecentralizedHinf.preset=2)");
+    let (target, value) = text.split_once('=').ok_or_else(bad)?;
+    let (fmu, name) = target.split_once('.').ok_or_else(bad)?;
+    let (fmu, name) = (fmu.trim(), name.trim());
+    if fmu.is_empty() || name.is_empty() {
+        return Err(bad());
+    }
+    match value.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok((fmu.to_string(), name.to_string(), v)),
+        _ => Err(format!("--set {target}: '{value}' is not a number")),
+    }
 }
 
 /// A plant parameter as the run uses it: the override, else the modelDescription default.
@@ -252,6 +281,12 @@ fn run_one(options: &Options, controller: Option<&str>) -> Outcome {
             step,
             end_time: options.end,
             plant_parameters: options.plant_parameters.clone(),
+            controller_parameters: options
+                .controller_parameters
+                .iter()
+                .filter(|(fmu, _, _)| Some(fmu.as_str()) == controller)
+                .map(|(_, name, v)| (name.clone(), *v))
+                .collect(),
             record_every: ((options.record / step).round() as usize).max(1),
         };
         run_bump(&plant, controller_fmu.as_ref(), &scenario, |name| plant_parameter(options, name))
@@ -281,6 +316,14 @@ fn run(options: &Options) -> Result<bool, String> {
         jobs.push(None);
     }
     jobs.extend(controllers(options)?.into_iter().map(Some));
+    for (fmu, name, _) in &options.controller_parameters {
+        if !jobs.iter().any(|j| j.as_deref() == Some(fmu.as_str())) {
+            return Err(format!("--set {fmu}.{name}: {fmu} is not one of the controllers of this run"));
+        }
+    }
+    for (fmu, name, value) in &options.controller_parameters {
+        println!("{fmu}: {name} = {value}");
+    }
     if jobs.is_empty() {
         return Err("nothing to run".into());
     }
