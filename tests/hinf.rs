@@ -180,10 +180,12 @@ fn the_fmus_design_at_initialization_and_a_failed_synthesis_refuses_it() {
             values.real(vr("closed_loop_norm")),
             values.real(vr("riccati_residual"))
         );
-        assert_eq!(model.states().len() as i32, order);
-        // Model Exchange: the modelDescription declares the default design's states (checked again at
-        // fmi2ExitInitializationMode of an ME instance).
-        assert_eq!(entry.info.states.len(), model.states().len(), "{id}: declared states vs the default design");
+        // Model Exchange: the modelDescription declares the model's states (checked again at
+        // fmi2ExitInitializationMode of an ME instance): the design's, and for DecentralizedHinf as
+        // many as its largest preset has (the default's 10 and 6 that stay at zero).
+        assert_eq!(entry.info.states.len(), model.states().len(), "{id}: declared states vs the model's");
+        let declared = if id == "CentralizedHinf" { 14 } else { 16 };
+        assert!(model.states().len() == declared && order == if id == "CentralizedHinf" { 14 } else { 10 });
         assert!(values.real(vr("closed_loop_norm")) <= g && g >= g_opt);
         assert!(values.real(vr("riccati_residual")) < 1e-9);
         // A front tyre of zero stiffness puts a pole and a zero of the plant at s = 0: the S/KS
@@ -253,4 +255,113 @@ fn skogestad_weight_is_eq_10_for_its_parameters() {
             "n = {n}: |w(inf)| {high}, |w(0)| {low}"
         );
     }
+}
+
+/// The closed loop of a DecentralizedHinf design (the FMU's parameters with `preset` set) over the
+/// bump, exactly (matrix exponential, every 1 ms for 10 s): peak and RMS of x_b, phi, peak u1, u2.
+fn decentralized_bump_figures(preset: i32) -> ([f64; 6], halfcar_fmu::design::hinf::DecentralizedHinf) {
+    use halfcar_fmu::design::bump::bump_response;
+    use halfcar_fmu::design::interconnect::closed_loop;
+    use halfcar_fmu::generated::blocks::RoadBump as RoadBumpBlock;
+    use halfcar_fmu::halfcar::road::RoadBump;
+    let parameters = HalfCarParameters::default();
+    let m = parameters.matrices();
+    let spec = halfcar_fmu::controllers::decentralized_hinf::spec_of(&DecentralizedHinfDesign {
+        preset,
+        ..DecentralizedHinfDesign::default()
+    })
+    .unwrap();
+    let d = decentralized(&m.system, spec).unwrap();
+    let b = RoadBumpBlock::default();
+    let bump = RoadBump::new(b.bump_height, b.bump_length, b.speed, b.bump_time, parameters.b1 + parameters.b2, true);
+    let cl = closed_loop(&m.system, &m.e, &d.controller).unwrap();
+    let r = bump_response(cl.a(), &cl.b().columns(2, 2).into_owned(), &bump, 10.0, 1e-3).unwrap();
+    let signal = |row: usize| r.output(cl.c().row(row).transpose().as_slice());
+    let peak = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
+    let (x_b, phi) = (signal(0), signal(1));
+    ([peak(&x_b), peak(&phi), rms(&x_b), rms(&phi), peak(&signal(2)), peak(&signal(3))], d)
+}
+
+/// The presets of the DecentralizedHinf FMU (docs/LEVELS.md) and its default, against the
+/// independent SLICOT design of the same weights (tests/reference/hinf/hinf_reference.py, which
+/// computes its closed loop apart and checks it against S y_open): gamma_opt within 5e-3; the exact
+/// bump figures within 1e-3 relative (measured: 1.4e-4 for the default, 1e-4 for preset 1, 2.5e-4 for
+/// preset 2; the two syntheses stop their bisections at slightly different gamma_opt, and the
+/// controller at 1.01 gamma_opt moves with it). And each reaches the level it is named for: preset 1
+/// below 0.1 mm peak |x_b|, preset 2 at or below the RMS x_b and phi of Table IV.
+#[test]
+fn decentralized_presets_reach_their_levels_as_the_slycot_design_does() {
+    use halfcar_fmu::design::linalg::eigenvalues;
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/reference/hinf/hinf_reference.json");
+    let reference: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let keys = ["peak_abs_x_b", "peak_abs_phi", "rms_x_b", "rms_phi", "peak_abs_u1", "peak_abs_u2"];
+    let wheel_hop = HalfCarParameters::default().wheel_hop_frequency();
+    let m = plant();
+    let mut figures = Vec::new();
+    for (preset, name) in [(0, "DecentralizedHinf"), (1, "DecentralizedHinf_preset1"), (2, "DecentralizedHinf_preset2")]
+    {
+        let (got, d) = decentralized_bump_figures(preset);
+        let r = &reference[name];
+        let g_ref = r["gamma_opt"].as_f64().unwrap();
+        println!(
+            "preset {preset}: gamma_opt {:.7} (slycot {g_ref:.7}), gamma {:.7}, norm {:.7}, residual {:.1e}, order {}",
+            d.search.gamma_opt,
+            d.design.gamma,
+            d.design.closed_loop_norm,
+            d.design.x.relative_residual.max(d.design.y.relative_residual),
+            d.controller.order()
+        );
+        assert!((d.search.gamma_opt / g_ref - 1.0).abs() < 5e-3);
+        assert!(d.design.closed_loop_norm <= d.design.gamma);
+        assert!(d.design.x.relative_residual < 1e-9 && d.design.y.relative_residual < 1e-9);
+        let cl = halfcar_fmu::design::interconnect::closed_loop(&m.system, &m.e, &d.controller).unwrap();
+        let poles = eigenvalues(cl.a()).unwrap();
+        assert!(poles.iter().filter(|p| (p.im.abs() - wheel_hop).abs() > 1e-2).all(|p| p.re < 0.0));
+        assert!(poles.iter().filter(|p| (p.im.abs() - wheel_hop).abs() <= 1e-2).all(|p| p.re.abs() < 1e-6));
+        for (key, value) in keys.iter().zip(got) {
+            let expected = r[*key].as_f64().unwrap();
+            let error = value / expected - 1.0;
+            println!("  {key}: {value:.6e} (slycot {expected:.6e}, {error:+.1e})");
+            assert!(error.abs() < 1e-3, "preset {preset} {key}: {value} vs {expected}");
+        }
+        figures.push(got);
+    }
+    assert!(
+        figures[0][0] > 1e-4 && figures[1][0] < 1e-4,
+        "0.1 mm: default {:e}, preset 1 {:e}",
+        figures[0][0],
+        figures[1][0]
+    );
+    assert!(figures[2][2] <= 8.4467e-11 && figures[2][3] <= 2.498e-11, "Table IV: {:?}", &figures[2][2..4]);
+}
+
+/// A preset sets the weight: it refuses a weight parameter that is not at its default (naming it),
+/// and designs with its own weight otherwise; the FMU keeps its declared number of states for every
+/// design (the lower orders padded with states that stay at zero).
+#[test]
+fn a_decentralized_preset_refuses_a_weight_parameter_set_beside_it() {
+    use halfcar_fmu::fmi2::variables::{Value, Values};
+    use halfcar_fmu::models::MODELS;
+    let entry = MODELS.iter().find(|e| e.info.model_identifier == "DecentralizedHinf").unwrap();
+    let vr = |name: &str| entry.info.index_of(name).unwrap();
+    for (preset, order, crossover) in [(0, 10, 207.6), (1, 10, 1094.8), (2, 16, 1.726e5)] {
+        let mut values = Values::new(entry.info.variables);
+        let mut model = (entry.create)();
+        values.set(vr("preset"), Value::Integer(preset));
+        model.initialize(&mut values).unwrap();
+        let wc = values.real(vr("crossover"));
+        println!("preset {preset}: order {}, crossover {wc:.1}", values.integer(vr("controller_order")));
+        assert_eq!(values.integer(vr("controller_order")), order);
+        assert_eq!(model.states().len(), entry.info.states.len());
+        assert!((wc / crossover - 1.0).abs() < 1e-3, "preset {preset}: crossover {wc}");
+    }
+    let mut values = Values::new(entry.info.variables);
+    let mut model = (entry.create)();
+    values.set(vr("preset"), Value::Integer(2));
+    values.set(vr("ws_omega_B"), Value::Real(200.0));
+    values.set(vr("wu"), Value::Real(1e-9));
+    let e = model.initialize(&mut values).unwrap_err();
+    println!("{e}");
+    assert!(e.contains("preset = 2") && e.contains("ws_omega_B, wu are set"), "{e}");
 }

@@ -573,9 +573,19 @@ pub const CENTRALIZED_HINF: Fmu = Fmu {
     ],
 };
 
+/// The number of named weights of DecentralizedHinf (`preset` = 1 ..; the weights themselves are
+/// in `crate::controllers::decentralized_hinf::PRESETS`).
+pub const DECENTRALIZED_HINF_PRESETS: usize = 2;
+
 const DECENTRALIZED_HINF_DESIGN: Block = Block {
     rust_name: "DecentralizedHinfDesign",
     variables: &[
+        integer_parameter(
+            "preset",
+            0,
+            "Named weight: 0 = ws_M, ws_A, ws_omega_B, ws_order, wu and reduction_cutoff as set (the defaults: peak |x_b| 0.36 mm over the bump); 1 = sub_0.1mm: omega_B = 500 rad/s, the rest as the defaults (peak |x_b| 73 um); 2 = table_iv: M = 2, A = 1e-8, omega_B = 1e5 rad/s, n = 2, wu = 1e-5, reduction_cutoff = 1e12 (no reduction; RMS x_b 25 pm and phi 18 prad, at or below the paper's Table IV). A preset other than 0 sets those six parameters, which must then stay at their defaults (docs/LEVELS.md)",
+        )
+        .range(0.0, DECENTRALIZED_HINF_PRESETS as f64),
         parameter("p", 1000.0, "rad/s", "Fast filter pole of the decoupler: Dec = G^-1 p^2/(s + p)^2 per channel")
             .range(1.0, 1e7),
         parameter("ws_M", 2.0, "1", "Skogestad weight: high-frequency bound, |S| <= gamma M there").range(POSITIVE, 1e6),
@@ -655,7 +665,8 @@ pub const DECENTRALIZED_HINF: Fmu = Fmu {
         Part::Block(&CLOSED_LOOP_REPORT),
         Part::Block(&HINF_REPORT),
         Part::Block(&DECENTRALIZED_HINF_REPORT),
-        controller_states(10),
+        // the largest preset's order (preset 2: 8 + 2 x 4); lower orders leave the rest at zero
+        controller_states(16),
     ],
 };
 

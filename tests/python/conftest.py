@@ -203,9 +203,13 @@ def initialize(slave: FMU2Slave, vr: dict[str, int] | None = None, params: dict 
 
 
 def set_params(slave: FMU2Slave, vr: dict[str, int], params: dict) -> None:
+    """bool -> fmi2SetBoolean, int -> fmi2SetInteger (an Integer parameter such as `preset`), anything
+    else -> fmi2SetReal."""
     for name, value in params.items():
         if isinstance(value, bool):
             slave.setBoolean([vr[name]], [value])
+        elif isinstance(value, int):
+            slave.setInteger([vr[name]], [value])
         else:
             slave.setReal([vr[name]], [float(value)])
 

@@ -21,7 +21,7 @@ from scipy.integrate import solve_ivp
 from fmpy import simulate_fmu
 from fmpy.fmi2 import FMU2Model
 
-from conftest import CALLBACKS, controller_reference, read_reference, unique_name
+from conftest import CALLBACKS, controller_reference, read_reference, set_params, unique_name
 from cosim import load
 from test_controllers import ALL_CONTROLLERS, compared_signals
 
@@ -57,7 +57,7 @@ def test_halfcar_model_exchange_with_cvode_matches_the_open_loop_reference():
 class MeInstance:
     """One FMU instantiated for Model Exchange and taken to continuous-time mode."""
 
-    def __init__(self, model_identifier: str):
+    def __init__(self, model_identifier: str, params: dict | None = None):
         self.fmu = load(model_identifier)
         self.vr = self.fmu.vr
         self.n = len(self.fmu.md.derivatives)
@@ -66,6 +66,8 @@ class MeInstance:
                                instanceName=unique_name(f"me_{model_identifier}"))
         self.model.instantiate(callbacks=CALLBACKS)
         self.model.setupExperiment(startTime=0.0)
+        if params:
+            set_params(self.model, self.vr, params)
         self.model.enterInitializationMode()
         self.model.exitInitializationMode()
         self.next_event = self.event_update()
@@ -103,9 +105,10 @@ def test_time_events_are_announced_where_the_wheels_meet_the_bump():
         plant.free()
 
 
-def closed_loop_model_exchange(controller_id: str, t_end: float = 10.0):
-    """Plant and controller as ME instances, integrated together by solve_ivp (Radau)."""
-    plant, ctrl = MeInstance("HalfCar"), MeInstance(controller_id)
+def closed_loop_model_exchange(controller_id: str, t_end: float = 10.0, params: dict | None = None):
+    """Plant and controller (its parameters `params`) as ME instances, integrated together by solve_ivp
+    (Radau)."""
+    plant, ctrl = MeInstance("HalfCar"), MeInstance(controller_id, params)
     try:
         plant_outputs = plant.fmu.variables("output")
         links = [n for n in ctrl.fmu.variables("input") if n in plant_outputs]

@@ -22,13 +22,24 @@ Centralized: Ws = diag(w, w), w = 0.066667 (s + 11.45)^3 / (s + 0.2154)^3, Wu = 
 1.0094 gamma_opt (it reproduces eq. (12)).
 Decentralized: decoupler Dec = G^-1 p^2/(s + p)^2 (p = 1000), built as the 12-state inverse of DESIGNS.md
 section 2 (filters + z' = (A - B M^-1 C A^2) z + B M^-1 v'', u = M^-1 (v'' - C A^2 z), M = C A B);
-SISO S/KS on g = p^2/(s + p)^2 with Skogestad's weight (M = 2, A = 1e-4, omega_B = 100, n = 1) and Wu = 1e-11
-at 1.01 gamma_opt; the SISO controller's modes above 1e6 rad/s are residualized after an ordered Schur
-form (scipy) and a Sylvester block diagonalization; K = Dec diag(k_red, k_red).
+SISO S/KS on g = p^2/(s + p)^2 with Skogestad's weight w = ((s/M^(1/n) + omega_B)/(s + omega_B A^(1/n)))^n
+= (1/M) ((s + omega_B M^(1/n))/(s + omega_B A^(1/n)))^n at 1.01 gamma_opt; K = Dec diag(k_red, k_red). Three
+weights (DECENTRALIZED, transcribed from docs/LEVELS.md): the FMU default (M = 2, A = 1e-4, omega_B = 100,
+n = 1, Wu = 1e-11, modes above 1e6 rad/s residualized), preset 1 (the same with omega_B = 500) and preset 2
+(M = 2, A = 1e-8, omega_B = 1e5, n = 2, Wu = 1e-5, no residualization).
+Residualization (modal): with the slow poles lambda_i (|lambda| <= cutoff, simple) and their residues
+r_i = (C v_i)(w_i' B) / (w_i' v_i) from the right and left eigenvectors of the balanced realization,
+k_red(s) = k(0) + sum_i r_i / lambda_i + sum_i r_i / (s - lambda_i): the slow modes, and the fast ones
+replaced by their static gain. (An ordered Schur form and a Sylvester decoupling of sb10fd's realization,
+whose output matrix is near 1e15 while the slow residue is 200, lose 1.2 % of that residue.)
 
-Closed loops over the bump (continuous time, exact, through halfcar_reference.simulate_expm): e = -y,
-u = K e; written to CentralizedHinf.csv and DecentralizedHinf.csv (time, x_b, phi, u1, u2, x_f, v_f;
-10001 rows every 1e-3 s), and hinf_reference.json (gammas, controllers, frequency responses, poles).
+Closed loops over the bump (continuous time, exact, through halfcar_reference.simulate_expm on the balanced
+closed loop: without the diagonal balancing, the matrix exponential of a loop with gains near 1e12 is accurate
+norm-wise only, and x_b at 1e-10 m drowns in its error): e = -y, u = K e. Each decentralized loop is also
+computed the ideal way, y = S(s) y_open with S = 1/(1 + g k_red) (G Dec = diag(g) exactly), and the two must
+agree within 1e-3 of the peak. Written: CentralizedHinf.csv, DecentralizedHinf.csv, DecentralizedHinf_preset1.csv,
+DecentralizedHinf_preset2.csv (time, x_b, phi, u1, u2, x_f, v_f; 10001 rows every 1e-3 s), and
+hinf_reference.json (gammas, controllers, frequency responses, poles, peaks and RMS over the run).
 
 Run: python tests/reference/hinf/hinf_reference.py   (needs slycot, pinned in tests/requirements.txt)
 """
@@ -52,9 +63,14 @@ WU = 1e-11
 CENTRAL_WEIGHT = (0.066667, 11.45, 0.2154, 3)   # gain, zero, pole, order
 CENTRAL_FACTOR = 1.0094
 DEC_P = 1000.0
-DEC_SKOGESTAD = (2.0, 1e-4, 100.0, 1)           # M, A, omega_B, n
 DEC_FACTOR = 1.01
-DEC_CUTOFF = 1e6
+NO_REDUCTION = None
+# name: ((M, A, omega_B, n), Wu, residualization cutoff in rad/s or NO_REDUCTION)
+DECENTRALIZED = {
+    "DecentralizedHinf": ((2.0, 1e-4, 100.0, 1), 1e-11, 1e6),
+    "DecentralizedHinf_preset1": ((2.0, 1e-4, 500.0, 1), 1e-11, 1e6),
+    "DecentralizedHinf_preset2": ((2.0, 1e-8, 1e5, 2), 1e-5, NO_REDUCTION),
+}
 GAMMA_TOL = 1e-6
 CSV_COLUMNS = ["time", "x_b", "phi", "u1", "u2", "x_f", "v_f"]
 FREQS = np.logspace(-2, 5, 141)
@@ -70,13 +86,14 @@ def weight_tf(gain, zero, pole, order):
 
 
 def skogestad(M, A, wB, n):
-    return (1.0 / M ** (1.0 / n), wB * M ** (1.0 / n), wB * A ** (1.0 / n), n)
+    """(gain, zero, pole, order) of ((s/M^(1/n) + wB)/(s + wB A^(1/n)))^n = (1/M) ((s + wB M^(1/n))/(s + wB A^(1/n)))^n."""
+    return (1.0 / M, wB * M ** (1.0 / n), wB * A ** (1.0 / n), n)
 
 
-def generalized_plant(G, w, nu):
+def generalized_plant(G, w, nu, wu=WU):
     ny = G.noutputs
     Ws = control.append(*[control.ss(w)] * ny) if ny > 1 else control.ss(w)
-    Wu = control.ss([], [], [], WU * np.eye(nu))
+    Wu = control.ss([], [], [], wu * np.eye(nu))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         P = control.augw(G, w1=Ws, w2=Wu)
@@ -111,16 +128,17 @@ def grid_norm(A, B, C, D, extra=()):
 class Problem:
     """A generalized plant P = augw(G, Ws, Wu), prepared for sb10fd (u normalized, see docstring)."""
 
-    def __init__(self, P, nw, nu):
+    def __init__(self, P, nw, nu, wu=WU):
         self.P = P
+        self.wu = wu
         self.nw, self.nu = nw, nu
         self.nz = P.noutputs - nw
         self.A, self.B, self.C, self.D = (np.asarray(m, float) for m in (P.A, P.B, P.C, P.D))
         self.n = self.A.shape[0]
         self.Bn = self.B.copy()
-        self.Bn[:, nw:] /= WU
+        self.Bn[:, nw:] /= wu
         self.Dn = self.D.copy()
-        self.Dn[:, nw:] /= WU
+        self.Dn[:, nw:] /= wu
 
     def parts(self):
         nw, nz = self.nw, self.nz
@@ -160,7 +178,7 @@ class Problem:
                                        As, Bs, Cs, self.Dn, ldwork=200000)
         except Exception:   # slycot raises on INFO != 0 (gamma not achievable or numerics)
             return None
-        return ak, bk, ck / WU, dk / WU
+        return ak, bk, ck / self.wu, dk / self.wu
 
     def scalings(self, gamma):
         """Candidate state scalings, tried in turn: t_X^a t_Y^(1-a). sb10fd's verdicts on the SISO problem
@@ -213,8 +231,9 @@ def tf_leading(K, i, j):
     return {"num_s13": float(m1), "num_s12": float(m2 + den[1] * m1), "den_s13": float(den[1]), "den_s12": float(den[2])}
 
 
-def residualize(K, cutoff):
-    """Ordered real Schur form (fast modes last), Sylvester block diagonalization, fast block -> static gain."""
+def schur_split(K, cutoff):
+    """Ordered real Schur form (fast modes last) and Sylvester block diagonalization of K: the slow and
+    the fast blocks (A_s, B_s, C_s), (A_f, B_f, C_f)."""
     ak, bk, ck, dk = K
     T, U, sdim = sla.schur(ak, output="real", sort=lambda re, im: abs(complex(re, im)) <= cutoff)
     ns = sdim
@@ -228,10 +247,46 @@ def residualize(K, cutoff):
     V, Vi = U @ W, Wi @ U.T
     B = Vi @ bk
     C = ck @ V
-    As, Af = A11, A22
-    Bs, Bf, Cs, Cf = B[:ns], B[ns:], C[:, :ns], C[:, ns:]
-    D = dk - Cf @ np.linalg.solve(Af, Bf)
-    return (As, Bs, Cs, D), np.linalg.eigvals(Af)
+    return (A11, B[:ns], C[:, :ns]), (A22, B[ns:], C[:, ns:])
+
+
+def residualize(K, cutoff):
+    """Residualization of the SISO K's modes faster than `cutoff` (module docstring): returns (k_red, the
+    discarded poles). k_red = D_red + sum_i r_i / (s - lambda_i) over the slow poles lambda_i, with
+    D_red = D - C_f A_f^-1 B_f of the Schur block split and the residues r_i = (C v_i)(w_i' B) / (w_i' v_i)
+    from the eigenvectors of the balanced realization. Each of the two is the accurate one of its pair:
+    the Schur split's slow block C_s B_s is 1.2 % off (C near 1e15, the residue 200), and the modal
+    D_red = k(0) + sum r_i / lambda_i is the difference of two numbers near 2e4."""
+    lam = np.linalg.eigvals(K[0])
+    slow = np.abs(lam) <= cutoff
+    if np.all(slow):
+        return K, np.array([])
+    _, (a_f, b_f, c_f) = schur_split(K, cutoff)
+    d_red = float((K[3] - c_f @ np.linalg.solve(a_f, b_f)).item())
+    ak, bk, ck = balanced(*K[:3])
+    lam, V = np.linalg.eig(ak)
+    slow = np.abs(lam) <= cutoff
+    ls = lam[slow]
+    gaps = [abs(a - b) / max(abs(a), abs(b)) for i, a in enumerate(ls) for b in ls[i + 1:]]
+    assert not gaps or min(gaps) > 1e-6, f"residualize: slow poles {ls} are not simple"
+    W = np.linalg.inv(V)            # rows: left eigenvectors, W V = I
+    residues = (ck @ V[:, slow]).ravel() * (W[slow] @ bk).ravel()
+    # real realization: a real pole, or a pair as [[re, im], [-im, re]] with residue r:
+    # r/(s - l) + conj(r)/(s - conj(l)) = C (sI - A)^-1 B with B = [2; 0], C = [re r, im r]
+    blocks_a, blocks_b, blocks_c = [], [], []
+    for l, r in zip(ls, residues):
+        if abs(l.imag) <= 1e-12 * abs(l):
+            blocks_a.append(np.array([[l.real]]))
+            blocks_b.append(np.array([[1.0]]))
+            blocks_c.append(np.array([[r.real]]))
+        elif l.imag > 0:
+            blocks_a.append(np.array([[l.real, l.imag], [-l.imag, l.real]]))
+            blocks_b.append(np.array([[2.0], [0.0]]))
+            blocks_c.append(np.array([[r.real, r.imag]]))
+    A_red = sla.block_diag(*blocks_a)
+    B_red = np.vstack(blocks_b)
+    C_red = np.hstack(blocks_c)
+    return (A_red, B_red, C_red, np.array([[d_red]])), lam[~slow]
 
 
 def decoupler(A, B, C, p):
@@ -304,26 +359,59 @@ def centralized_design(A, B, C, factor=CENTRAL_FACTOR, gamma=None):
     return out
 
 
-def decentralized_design(A, B, C, factor=DEC_FACTOR, gamma=None):
+def siso_plant(p=DEC_P):
+    return control.ss([[0.0, 1.0], [-p * p, -2 * p]], [[0.0], [p * p]], [[1.0, 0.0]], [[0.0]])
+
+
+def decentralized_design(A, B, C, factor=DEC_FACTOR, gamma=None, name="DecentralizedHinf"):
+    """The decentralized design of the weight DECENTRALIZED[name] (module docstring)."""
+    skogestad_parameters, wu, cutoff = DECENTRALIZED[name]
     p = DEC_P
-    g = control.ss([[0.0, 1.0], [-p * p, -2 * p]], [[0.0], [p * p]], [[1.0, 0.0]], [[0.0]])
-    w = skogestad(*DEC_SKOGESTAD)
-    P, nw, nu = generalized_plant(g, weight_tf(*w), 1)
-    prob = Problem(P, nw, nu)
+    g = siso_plant(p)
+    w = skogestad(*skogestad_parameters)
+    P, nw, nu = generalized_plant(g, weight_tf(*w), 1, wu)
+    prob = Problem(P, nw, nu, wu)
     out = {}
     if gamma is None:
         g_opt, lower, it = prob.bisection(w[0] * (1 + 1e-9), 10 * w[0])
         out.update(gamma_opt=g_opt, gamma_lower=lower, bisection_iterations=it)
         gamma = factor * g_opt
     res = prob.design(gamma)
-    assert res is not None, f"decentralized: sb10fd at gamma = {gamma} does not check"
+    assert res is not None, f"{name}: sb10fd at gamma = {gamma} does not check"
     Kfull, abscissa, nrm = res
-    Kred, fast = residualize(ss_arrays(Kfull), DEC_CUTOFF)
+    Kfull = ss_arrays(Kfull)
+    Kred, fast = (Kfull, np.array([])) if cutoff is NO_REDUCTION else residualize(Kfull, cutoff)
     dec = decoupler(A, B, C, p)
     K = series(block_diag_ss(Kred, 2), dec)
-    out.update(gamma=gamma, siso_full=ss_arrays(Kfull), siso_reduced=ss_arrays(Kred), discarded=fast,
+    out.update(gamma=gamma, siso_full=Kfull, siso_reduced=Kred, discarded=fast,
                decoupler=ss_arrays(dec), K=ss_arrays(K), closed_loop_norm=nrm, closed_loop_abscissa=abscissa)
     return out
+
+
+def simulate_balanced(Acl, Ecl, case):
+    """hr.simulate_expm on D^-1 A D, D^-1 E (D: scipy's diagonal balancing of A), states mapped back."""
+    _, (d, _) = sla.matrix_balance(Acl, permute=False, separate=True)
+    ts, Xb = hr.simulate_expm(Acl * d[None, :] / d[:, None], None, Ecl / d[:, None], case)
+    return ts, Xb * d[None, :]
+
+
+def ideal_outputs(A, E, C, g, Kred, case):
+    """y_i = S(s) y_open,i for i = x_b, phi: the open-loop plant's output into 1/(1 + g k_red)."""
+    ak, bk, ck, dk = Kred
+    ga, gb, gc = (np.asarray(m, float) for m in (g.A, g.B, g.C))
+    n0, ng, nk = A.shape[0], ga.shape[0], ak.shape[0]
+    # loop states [x_g; x_k]: e = r - gc x_g, u = ck x_k + dk e
+    As = np.block([[ga - gb @ dk @ gc, gb @ ck], [-bk @ gc, ak]])
+    Bs = np.vstack([gb @ dk, bk])
+    Cs = np.hstack([-gc, np.zeros((1, nk))])
+    out = []
+    for i in range(2):
+        Ci = C[i:i + 1]
+        Acas = np.block([[A, np.zeros((n0, ng + nk))], [Bs @ Ci, As]])
+        Ecas = np.vstack([E, np.zeros((ng + nk, 2))])
+        ts, X = simulate_balanced(Acas, Ecas, case)
+        out.append(X @ np.hstack([Ci, Cs]).ravel())
+    return np.column_stack(out)
 
 
 def write_csv(path, ts, Y):
@@ -346,12 +434,14 @@ def main():
     A, B, E, C = hr.build_matrices(hr.PARAMS)
     case = hr.Case("bump", hr.BUMP["bump_height"], [0.0, 0.0])
     result = {"wu": WU, "freqs": FREQS.tolist()}
-    for name, fn in (("CentralizedHinf", centralized_design), ("DecentralizedHinf", decentralized_design)):
-        d = fn(A, B, C)
+    designs = [("CentralizedHinf", lambda: centralized_design(A, B, C))]
+    designs += [(name, lambda name=name: decentralized_design(A, B, C, name=name)) for name in DECENTRALIZED]
+    for name, fn in designs:
+        d = fn()
         K = d["K"]
         Acl, Ecl, Ccl = plant_loop(A, B, E, C, K)
         poles = np.linalg.eigvals(Acl)
-        ts, X = hr.simulate_expm(Acl, None, Ecl, case)
+        ts, X = simulate_balanced(Acl, Ecl, case)
         Y = X @ Ccl.T
         write_csv(os.path.join(HERE, f"{name}.csv"), ts, Y)
         up = poles[poles.imag >= 0]
@@ -360,20 +450,31 @@ def main():
         entry.update(order=int(K[0].shape[0]), K=jsonable(K), K_response=response(K),
                      closed_loop_slowest_pole=float(np.max(poles.real)), pole_near_47_9j=[float(near.real), float(near.imag)],
                      peak_abs_x_b=float(np.max(np.abs(Y[:, 0]))), peak_abs_phi=float(np.max(np.abs(Y[:, 1]))),
+                     rms_x_b=float(np.sqrt(np.mean(Y[:, 0] ** 2))), rms_phi=float(np.sqrt(np.mean(Y[:, 1] ** 2))),
                      peak_abs_u1=float(np.max(np.abs(Y[:, 2]))), peak_abs_u2=float(np.max(np.abs(Y[:, 3]))),
                      max_abs_x_f_last_second=float(np.max(np.abs(Y[ts >= 9.0 - 1e-12, 4]))))
         if name == "CentralizedHinf":
             entry["eq12_leading"] = {f"K{i + 1}{j + 1}": tf_leading(K, i, j) for i in range(2) for j in range(2)}
         else:
+            skogestad_parameters, wu, cutoff = DECENTRALIZED[name]
+            entry.update(weight=dict(M=skogestad_parameters[0], A=skogestad_parameters[1], omega_B=skogestad_parameters[2],
+                                     n=skogestad_parameters[3], wu=wu, cutoff=cutoff))
             entry["discarded_poles"] = [[float(p.real), float(p.imag)] for p in d["discarded"]]
             entry["siso_full"] = jsonable(d["siso_full"])
             entry["siso_reduced"] = jsonable(d["siso_reduced"])
+            Yi = ideal_outputs(A, E, C, siso_plant(), d["siso_reduced"], case)
+            mismatch = float(np.max(np.abs(Yi - Y[:, :2]).max(axis=0) / np.abs(Yi).max(axis=0)))
+            entry["mimo_vs_ideal"] = mismatch
+            assert mismatch < 1e-3, f"{name}: the MIMO loop and S y_open differ by {mismatch:.2e} of the peak"
         result[name] = entry
         log(f"{name}: gamma_opt = {d['gamma_opt']:.9g} ({d['bisection_iterations']} bisections), gamma = {d['gamma']:.9g}, "
             f"order {entry['order']}, closed-loop norm / gamma = {d['closed_loop_norm'] / d['gamma']:.7f}, "
             f"slowest pole {entry['closed_loop_slowest_pole']:.4e}, near 47.9j {near:.6g}")
         log(f"   bump: peak |x_b| {entry['peak_abs_x_b']:.4e} m, |phi| {entry['peak_abs_phi']:.4e} rad, "
+            f"RMS x_b {entry['rms_x_b']:.4e} m, phi {entry['rms_phi']:.4e} rad, "
             f"|u1| {entry['peak_abs_u1']:.4e} N, |u2| {entry['peak_abs_u2']:.4e} N, |x_f| in the last second {entry['max_abs_x_f_last_second']:.4e} m")
+        if "mimo_vs_ideal" in entry:
+            log(f"   MIMO loop against S y_open: {entry['mimo_vs_ideal']:.2e} of the peak")
         if "eq12_leading" in entry:
             for k, v in entry["eq12_leading"].items():
                 log(f"   {k}: {v['num_s13']:.4e} s^13 + {v['num_s12']:.4e} s^12 / s^14 + {v['den_s13']:.2f} s^13 + {v['den_s12']:.4e} s^12")
