@@ -65,6 +65,15 @@ fn start_literal(start: &Option<StartValue>) -> String {
     }
 }
 
+/// `base + i` as generated code (`base` alone for the first variable).
+fn offset(i: usize) -> String {
+    if i == 0 {
+        "base".into()
+    } else {
+        format!("base + {i}")
+    }
+}
+
 fn block_struct(out: &mut String, block: &Block) {
     let name = block.rust_name;
     writeln!(out, "    /// The `{name}` block (declared in `src/interface`): one field per variable, in order.")
@@ -99,8 +108,7 @@ fn block_struct(out: &mut String, block: &Block) {
             VarType::String => "string",
         };
         let suffix = if v.var_type == VarType::String { ".to_string()" } else { "" };
-        let at = if i == 0 { "base".to_string() } else { format!("base + {i}") };
-        writeln!(out, "                {}: values.{getter}({at}){suffix},", v.field_name()).unwrap();
+        writeln!(out, "                {}: values.{getter}({}){suffix},", v.field_name(), offset(i)).unwrap();
     }
     writeln!(out, "            }}\n        }}").unwrap();
     writeln!(out, "        /// Writes the block into `values` at value reference `base`.").unwrap();
@@ -112,8 +120,7 @@ fn block_struct(out: &mut String, block: &Block) {
             VarType::Boolean => format!("Value::Boolean(self.{})", v.field_name()),
             VarType::String => format!("Value::String(self.{}.clone())", v.field_name()),
         };
-        let at = if i == 0 { "base".to_string() } else { format!("base + {i}") };
-        writeln!(out, "            values.set({at}, {value});").unwrap();
+        writeln!(out, "            values.set({}, {value});", offset(i)).unwrap();
     }
     writeln!(out, "        }}").unwrap();
     writeln!(out, "        /// Checks every Real and Integer field against its declared range.").unwrap();
@@ -227,12 +234,13 @@ fn fmu_module(out: &mut String, fmu: &FlatFmu, guid: &str) {
         .collect();
     writeln!(
         out,
-        "    pub static INFO: ModelInfo = ModelInfo {{ model_identifier: {id:?}, guid: {guid:?}, variables: VARIABLES, states: &[{}], derivatives: &[{}], inputs: &[{}], computed_on_read: &[{}], default_step: {} }};\n}}\n",
+        "    pub static INFO: ModelInfo = ModelInfo {{ model_identifier: {id:?}, guid: {guid:?}, variables: VARIABLES, states: &[{}], derivatives: &[{}], inputs: &[{}], computed_on_read: &[{}], default_step: {}, model_exchange: {} }};\n}}\n",
         list(&states),
         list(&derivatives),
         list(&inputs),
         computed_on_read.join(", "),
         rust_f64(fmu.fmu.default_experiment.step_size),
+        fmu.fmu.model_exchange,
     )
     .unwrap();
 }
@@ -249,4 +257,14 @@ pub fn rust_tables(fmus: &[FlatFmu], guids: &[&str], blocks: &BTreeMap<&'static 
         fmu_module(&mut out, fmu, guid);
     }
     out
+}
+
+/// The generated file for every FMU of the interface (both build scripts write it).
+pub fn generate(version: &str) -> String {
+    let fmus: Vec<FlatFmu> = crate::interface::fmus::ALL.iter().map(|fmu| crate::flat::flatten(fmu)).collect();
+    let descriptions: Vec<crate::model_description::ModelDescriptionXml> =
+        fmus.iter().map(|fmu| crate::model_description::model_description(fmu, version, None)).collect();
+    let blocks = crate::flat::blocks_by_name(&fmus);
+    let guids: Vec<&str> = descriptions.iter().map(|d| d.guid.as_str()).collect();
+    rust_tables(&fmus, &guids, &blocks)
 }

@@ -52,6 +52,15 @@ pub trait Model: Send + ModelClone {
     fn set_resources(&mut self, folder: Option<&Path>) {
         let _ = folder;
     }
+
+    /// The nominal magnitude of each continuous state from `time` on, in the order of `states()`
+    /// (fmi2GetNominalsOfContinuousStates; importers scale their absolute tolerances by it). A
+    /// model whose nominals change at its time events reports it from fmi2NewDiscreteStates.
+    /// Default: FMI's default nominal 1.
+    fn nominals(&self, time: f64, nominals: &mut [f64]) {
+        let _ = time;
+        nominals.fill(1.0);
+    }
 }
 
 /// Cloning a boxed model (FMU state snapshots are clones of the model).

@@ -9,7 +9,7 @@
 //! The FMU declares as many states as its largest design has; a design of lower order leaves the
 //! states beyond its own at zero (x' = 0, no input, no output).
 
-use super::{closed_loop_report, plant_of, LtiControllerModel};
+use super::{closed_loop_report, plant_of, Design, LtiControllerModel};
 use crate::design::hinf::{decentralized, DecentralizedSpec, GammaSpec, Weight};
 use crate::design::Controller;
 use crate::fmi2::variables::Values;
@@ -147,7 +147,7 @@ fn padded(controller: Controller, count: usize) -> Result<Controller, String> {
     Ok(Controller { system, measurement: controller.measurement })
 }
 
-fn design(values: &mut Values) -> Result<Controller, String> {
+fn design(values: &mut Values) -> Result<Design, String> {
     let parameters = vr::plant_parameters(values);
     let plant = plant_of(&parameters)?;
     let spec = spec_of(&vr::decentralized_hinf_design(values))?;
@@ -178,5 +178,5 @@ fn design(values: &mut Values) -> Result<Controller, String> {
         },
     );
     vr::set_closed_loop_report(values, &closed_loop_report(&parameters, &plant, &d.controller)?);
-    padded(d.controller, vr::INFO.states.len())
+    Ok(Design { controller: padded(d.controller, vr::INFO.states.len())?, plant, parameters })
 }

@@ -50,31 +50,40 @@ unsafe fn guarded(
     })
 }
 
+/// The refusal of a null pointer argument (built only when it happens).
+#[cold]
+#[inline(never)]
+fn null_pointer(argument: &str) -> String {
+    format!("argument '{argument}' is a null pointer")
+}
+
 /// An input array of `n` elements; null only when `n` is 0.
+#[inline]
 unsafe fn input<'a, T>(pointer: *const T, n: usize, argument: &str) -> Result<&'a [T], String> {
     if n == 0 {
         return Ok(&[]);
     }
     if pointer.is_null() {
-        return Err(format!("argument '{argument}' is a null pointer"));
+        return Err(null_pointer(argument));
     }
     Ok(std::slice::from_raw_parts(pointer, n))
 }
 
 /// An output array of `n` elements; null only when `n` is 0.
+#[inline]
 unsafe fn output<'a, T>(pointer: *mut T, n: usize, argument: &str) -> Result<&'a mut [T], String> {
     if n == 0 {
         return Ok(&mut []);
     }
     if pointer.is_null() {
-        return Err(format!("argument '{argument}' is a null pointer"));
+        return Err(null_pointer(argument));
     }
     Ok(std::slice::from_raw_parts_mut(pointer, n))
 }
 
 /// A single output value.
 unsafe fn out_ref<'a, T>(pointer: *mut T, argument: &str) -> Result<&'a mut T, String> {
-    pointer.as_mut().ok_or_else(|| format!("argument '{argument}' is a null pointer"))
+    pointer.as_mut().ok_or_else(|| null_pointer(argument))
 }
 
 fn ok(_: ()) -> fmi2Status {
@@ -163,7 +172,13 @@ pub unsafe extern "C" fn fmi2Instantiate(
         };
         let kind = match fmuType {
             fmi2CoSimulation => Kind::CoSimulation,
-            fmi2ModelExchange => Kind::ModelExchange,
+            fmi2ModelExchange if entry.info.model_exchange => Kind::ModelExchange,
+            fmi2ModelExchange => {
+                return fail(format!(
+                    "{} does not support Model Exchange: only Co-Simulation is offered",
+                    entry.info.model_identifier
+                ))
+            }
             other => return fail(format!("unknown fmuType {other} (0 = Model Exchange, 1 = Co-Simulation)")),
         };
         // Optional (null or not a file URI: a model that needs its resources says so when it reads them).
@@ -234,7 +249,7 @@ pub unsafe extern "C" fn fmi2GetReal(
 ) -> fmi2Status {
     guarded(c, "fmi2GetReal", allowed::GET, |instance| {
         let (vrs, out) = (input(vr, nvr, "vr")?, output(value, nvr, "value")?);
-        instance.get(vrs, out, VarType::Real, Values::real).map(ok)
+        instance.get_reals(vrs, out).map(ok)
     })
 }
 
@@ -291,7 +306,7 @@ pub unsafe extern "C" fn fmi2SetReal(
 ) -> fmi2Status {
     guarded(c, "fmi2SetReal", allowed::SET, |instance| {
         let (vrs, values) = (input(vr, nvr, "vr")?, input(value, nvr, "value")?);
-        instance.set(vrs, VarType::Real, |i| Value::Real(values[i])).map(ok)
+        instance.set_reals(vrs, values).map(ok)
     })
 }
 
@@ -560,8 +575,9 @@ pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
 pub unsafe extern "C" fn fmi2NewDiscreteStates(c: fmi2Component, fmi2eventInfo: *mut fmi2EventInfo) -> fmi2Status {
     guarded(c, "fmi2NewDiscreteStates", allowed::NEW_DISCRETE_STATES, |instance| {
         let info = out_ref(fmi2eventInfo, "fmi2eventInfo")?;
-        let next = instance.next_time_event();
+        let (next, nominals_changed) = instance.new_discrete_states();
         *info = fmi2EventInfo {
+            nominalsOfContinuousStatesChanged: fmi2Boolean::from(nominals_changed),
             nextEventTimeDefined: fmi2Boolean::from(next.is_some()),
             nextEventTime: next.unwrap_or(0.0),
             ..fmi2EventInfo::default()

@@ -231,6 +231,9 @@ pub struct Experiment {
 #[derive(Clone, Copy, Debug)]
 pub struct Fmu {
     pub model_identifier: &'static str,
+    /// Offers Model Exchange as well as co-simulation: a continuous-time model (possibly without
+    /// states: outputs that are functions of time and inputs). A sampled-data model does not.
+    pub model_exchange: bool,
     pub description: &'static str,
     pub default_experiment: Experiment,
     pub parts: &'static [Part],
