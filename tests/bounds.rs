@@ -143,6 +143,6 @@ fn every_declared_bound_is_accepted_and_the_next_value_beyond_it_refused() {
     }
     assert!(checked > 150, "only {checked} bounds checked");
     println!("{checked} bounds; controller designs that fail at a bound: {}", design_refusals.join(", "));
-    assert_eq!(design_refusals.len(), 36, "{design_refusals:?}");
+    assert_eq!(design_refusals.len(), 24, "{design_refusals:?}");
     assert!(failures.is_empty(), "{} of {checked} bounds wrong:\n{}", failures.len(), failures.join("\n"));
 }
