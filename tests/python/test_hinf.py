@@ -7,7 +7,9 @@ The FMUs are loaded and driven by the shared helpers (cosim.py's master, conftes
   sb10fd controller at the same gamma: frequency responses within 1e-6 relative on a grid;
 - the co-simulated loop HalfCar + controller over the bump within 1% of the peak of each of x_b, phi,
   u1, u2 of the continuous reference, at communication step H_STEP.
-The decentralized design meets looser limits (1e-4 and 2%); the reasons are at the asserts.
+The decentralized controller matches sb10fd's to 1e-4, not 1e-6; the reason is at the assert.
+- each DecentralizedHinf preset co-simulated by the main job with input derivatives: within 1 % of its
+  SLICOT reference at PRESET_STEP, and not at the next larger step of the 1, 2, 5 series.
 """
 
 from __future__ import annotations
@@ -117,13 +119,10 @@ def test_closed_loop_bump_matches_the_continuous_reference(model_identifier):
         peak = np.max(np.abs(ref[:, col]))
         err = np.max(np.abs(sim[:, col] - ref[:, col]))
         print(f"{model_identifier} {name}: peak {peak:.4e}, max error {err:.3e} ({err / peak:.2e} of peak) at h = {H_STEP}")
-        # Centralized: 3e-4 of peak at h = 1e-5. Decentralized: 1.4% (x_b, phi) at 1e-5, 1.0% at 2.5e-6, 6% at
-        # 1e-4. Of that, 0.83% is not sampling: the continuous loop with the Rust controller differs from the
-        # continuous loop with sb10fd's by 0.83% of peak in x_b and phi (0.2% in u1, u2). The 3e-5 controller
-        # mismatch lets the undamped front-wheel oscillation of the inverted zero (x_f about 7 cm, for ever)
-        # leak into x_b and phi, which an exact inverse keeps out. So the decentralized loop is held to 2%,
-        # not 1%.
-        limit = 0.01 if model_identifier == "CentralizedHinf" else 0.02
+        # Both within 1 % at h = 1e-5: the main job's master measures 1.4e-4 of peak for the decentralized
+        # loop over the whole run (test_decentralized_hinf_presets_step_within_1_percent), most of it the
+        # 1e-4 difference between the Rust and the sb10fd SISO controllers, not sampling.
+        limit = 0.01
         assert err <= limit * peak, (name, err, peak)
 
 
@@ -144,3 +143,39 @@ def test_a_failed_synthesis_refuses_initialization_with_the_reason_logged():
     text = "\n".join(str(r) for r in LOG.since(mark) if r.instance == name)
     print(text)
     assert "H-infinity synthesis failed" in text and "Riccati" in text
+
+
+BINARY = REPO / "target" / "release" / "halfcar"
+# DecentralizedHinf preset: (its SLICOT reference, the largest step of the 1, 2, 5 x 10^k series at which the
+# main job with input derivatives keeps x_b, phi, u1, u2 within 1 % of the reference's peak, the next larger).
+# Measured (max error of the four over 0 .. 10 s): preset 0 3.4e-3 at 5e-4 s, 2.0e-2 at 1e-3; preset 1 2.5e-3
+# at 5e-4, 1.6e-2 at 1e-3; preset 2 1.4e-3 at 1e-6, unstable at 2e-6 (crossover 1.7e5 rad/s).
+PRESET_STEP = {0: ("DecentralizedHinf", 5e-4, 1e-3), 1: ("DecentralizedHinf_preset1", 5e-4, 1e-3),
+               2: ("DecentralizedHinf_preset2", 1e-6, 2e-6)}
+
+
+def preset_error(preset: int, reference: str, h: float, tmp_path) -> float:
+    """Largest error of x_b, phi, u1, u2 of the main job's run of DecentralizedHinf `preset` at step h against
+    the continuous reference, relative to the reference's peak; inf if the run diverged."""
+    out = tmp_path / f"preset{preset}_{h:g}"
+    run = subprocess.run([str(BINARY), "--controllers", "DecentralizedHinf", "--no-open-loop", "--no-plots", "--jobs",
+                          "1", "--set", f"DecentralizedHinf.preset={preset}", "--step", repr(h), "--out", str(out)],
+                         capture_output=True, text=True)
+    if run.returncode != 0:   # the main job reports a diverged run and exits non-zero
+        print(run.stdout[-500:], run.stderr[-500:])
+        return float("inf")
+    sim = np.genfromtxt(out / "DecentralizedHinf.csv", delimiter=",", names=True)
+    ref = read_reference(f"hinf/{reference}.csv")
+    if sim["time"][-1] < ref["time"][-1] - 1e-9:
+        return float("inf")
+    errors = [float(np.max(np.abs(np.interp(ref["time"], sim["time"], sim[n]) - ref[n])) / np.max(np.abs(ref[n])))
+              for n in ("x_b", "phi", "u1", "u2")]
+    return max(errors) if np.all(np.isfinite(errors)) else float("inf")
+
+
+@pytest.mark.parametrize("preset", sorted(PRESET_STEP))
+def test_decentralized_hinf_presets_step_within_1_percent(preset, tmp_path):
+    reference, step, larger = PRESET_STEP[preset]
+    at_step, beyond = preset_error(preset, reference, step, tmp_path), preset_error(preset, reference, larger, tmp_path)
+    print(f"preset {preset}: {at_step:.2e} of peak at {step:g} s, {beyond:.2e} at {larger:g} s")
+    assert at_step <= 0.01 < beyond

@@ -28,14 +28,6 @@ from test_controllers import ALL_CONTROLLERS, compared_signals
 ME_TOLERANCE = 0.001   # 0.1 % of the peak
 
 
-def me_tolerance(name: str) -> float:
-    """DecentralizedHinf: its SLICOT reference is a different controller, not a more accurate one. The two
-    SISO syntheses agree only to about 3e-5 relative (as much as double precision determines with
-    Wu = 1e-11), and that leaks the undamped front-wheel oscillation into x_b and phi: the continuous
-    loops differ by 0.83 % of peak (test_hinf.py), and this test measures 0.83 % in x_b and phi, 0.2 % in
-    u1, u2. So it is held to 1 % of peak (no sampling error here), not 0.1 %. (CentralizedHinf,
-    whose controllers agree to 2e-9, meets the 0.1 %.)"""
-    return 0.01 if name == "DecentralizedHinf" else ME_TOLERANCE
 METHOD, RTOL = "Radau", 1e-8
 
 
@@ -172,4 +164,23 @@ def test_closed_loop_in_model_exchange_matches_the_continuous_reference(name):
     for signal in compared_signals(name):
         error = peak_error(time, data[signal], ref["time"], ref[signal])
         print(f"{name} ME {signal}: max error {error:.2e} of peak")
-        assert error < me_tolerance(name), (signal, error)
+        assert error < ME_TOLERANCE, (signal, error)
+
+
+# DecentralizedHinf's presets (docs/LEVELS.md) against the SLICOT design of the same weight
+# (tests/reference/hinf/hinf_reference.py). Preset 1 measures 1.1e-4 of peak in x_b and phi, 7e-6 in u1,
+# u2 (the default, in the test above, 1.4e-4 and 4e-5). Preset 2 (loop crossover 1.7e5 rad/s, controller
+# poles up to 1.1e7 rad/s) is not run here: Radau with scipy's finite-difference Jacobian did not get
+# through 4 s of it in 10 minutes. Its closed loop is checked against the same reference in Rust, by
+# the exact matrix exponential (tests/hinf.rs).
+PRESET_REFERENCES = {1: "DecentralizedHinf_preset1"}
+
+
+@pytest.mark.parametrize("preset", sorted(PRESET_REFERENCES))
+def test_decentralized_hinf_preset_in_model_exchange_matches_the_slycot_design(preset):
+    time, data = closed_loop_model_exchange("DecentralizedHinf", params={"preset": preset})
+    ref = read_reference(f"hinf/{PRESET_REFERENCES[preset]}.csv")
+    for signal in ("x_b", "phi", "u1", "u2"):
+        error = peak_error(time, data[signal], ref["time"], ref[signal])
+        print(f"DecentralizedHinf preset {preset} ME {signal}: max error {error:.2e} of peak")
+        assert error < ME_TOLERANCE, (signal, error)
