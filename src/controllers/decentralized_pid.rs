@@ -1,12 +1,77 @@
 //! The DecentralizedPID FMU (DESIGNS.md section 4): one PID per diagonal loop, tuned by zero
 //! placement for a crossover.
+//!
+//! `preset` = 0 tunes with z1, z2, N, w_c1, w_c2 as set; `preset` = 1 tunes with [`PRESET`] (the
+//! smallest peak |x_b| over the bump under a robustness floor, found by `cargo run --release
+//! --example pid_levels`, docs/LEVELS.md), and those five parameters must then stay at their
+//! declared defaults: a preset never silently overrides a value the user set.
 
 use super::{closed_loop_report, plant_of, Design, LtiControllerModel};
 use crate::design::pid::{decentralized, TunedLoop};
 use crate::fmi2::variables::Values;
-use crate::generated::blocks::PidLoops;
+use crate::generated::blocks::{PidLoops, PidTuningParameters};
 use crate::generated::decentralizedpid as vr;
 use crate::model::Model;
+
+/// The tuning a preset sets.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PidPreset {
+    pub name: &'static str,
+    pub z1: f64,
+    pub z2: f64,
+    pub n: f64,
+    pub w_c1: f64,
+    pub w_c2: f64,
+}
+
+/// `preset` = 1: the grid point of `examples/pid_levels.rs` with the smallest peak |x_b| under its
+/// floor (w_c1 = 3 x 10^0.8 rad/s to 4 digits; docs/LEVELS.md has the floor and what it costs).
+pub const PRESET: PidPreset = PidPreset { name: "robust_best", z1: 3.0, z2: 6.0, n: 1e4, w_c1: 18.93, w_c2: 3.0 };
+
+/// The tuning parameters with the preset applied: `preset` = 0 leaves them as they are, 1 replaces
+/// them with [`PRESET`]'s, which must then be at their declared defaults.
+///
+/// # Errors
+/// An unknown preset, or a tuning parameter set while the preset is chosen.
+pub fn with_preset(t: &PidTuningParameters) -> Result<PidTuningParameters, String> {
+    match t.preset {
+        0 => return Ok(t.clone()),
+        1 => {}
+        other => {
+            return Err(format!("preset = {other} is not one of 0 (z1, z2, N, w_c1, w_c2 as set), 1 ({})", PRESET.name))
+        }
+    }
+    let defaults = PidTuningParameters::default();
+    #[allow(clippy::float_cmp)] // "left at its declared default": the exact start value
+    let set: Vec<&str> = [
+        ("z1", t.z1 == defaults.z1),
+        ("z2", t.z2 == defaults.z2),
+        ("N", t.n == defaults.n),
+        ("w_c1", t.w_c1 == defaults.w_c1),
+        ("w_c2", t.w_c2 == defaults.w_c2),
+    ]
+    .iter()
+    .filter(|(_, at_default)| !at_default)
+    .map(|(name, _)| *name)
+    .collect();
+    if !set.is_empty() {
+        return Err(format!(
+            "preset = 1 ({}) sets the tuning, but {} {} set too: leave {} at the default or use preset = 0",
+            PRESET.name,
+            set.join(", "),
+            if set.len() == 1 { "is" } else { "are" },
+            if set.len() == 1 { "it" } else { "them" },
+        ));
+    }
+    Ok(PidTuningParameters {
+        z1: PRESET.z1,
+        z2: PRESET.z2,
+        n: PRESET.n,
+        w_c1: PRESET.w_c1,
+        w_c2: PRESET.w_c2,
+        ..t.clone()
+    })
+}
 
 static INPUTS: &[usize] = &[vr::X_B, vr::PHI, vr::X_B_REF, vr::PHI_REF];
 
@@ -34,7 +99,7 @@ pub fn loops_report(loop1: &TunedLoop, loop2: &TunedLoop) -> PidLoops {
 fn design(values: &mut Values) -> Result<Design, String> {
     let parameters = vr::plant_parameters(values);
     let plant = plant_of(&parameters)?;
-    let t = vr::pid_tuning_parameters(values);
+    let t = with_preset(&vr::pid_tuning_parameters(values))?;
     let d = decentralized(&plant.system, t.z1, t.z2, t.n, t.w_c1, t.w_c2)?;
     vr::set_pid_loops(values, &loops_report(&d.loop1, &d.loop2));
     vr::set_closed_loop_report(values, &closed_loop_report(&parameters, &plant, &d.controller)?);

@@ -415,6 +415,12 @@ pub const DECENTRALIZED_PI_STATE_FEEDBACK: Fmu = Fmu {
 const DECENTRALIZED_PID_DESIGN: Block = Block {
     rust_name: "PidTuningParameters",
     variables: &[
+        integer_parameter(
+            "preset",
+            0,
+            "Named tuning: 0 = z1, z2, N, w_c1 and w_c2 as set; 1 = robust_best: the smallest peak |x_b| over the bump with phase margin >= 30 deg at every crossover of both loops and the wheel hop no less damped than in the open loop (docs/LEVELS.md). Preset 1 sets those five parameters, which must then stay at their defaults",
+        )
+        .range(0.0, 1.0),
         parameter("z1", 1.0, "rad/s", "First PID zero: C(s) = K_n (s + z1)(s + z2)/(s (s + N))").range(1e-3, 1e5),
         parameter("z2", 5.0, "rad/s", "Second PID zero").range(1e-3, 1e5),
         parameter("N", 2000.0, "rad/s", "Derivative filter pole of both PIDs").range(1.0, 1e8),
