@@ -96,11 +96,15 @@ fn half_car_run(times: &[f64], road: Option<&RoadModel>) -> Vec<([f64; 8], [f64;
             p.set_rate(pv::ROAD_REAR, rear_rate);
         }
         half_car.do_step(t, h, &p).unwrap();
+        // The plant's eight states (the two of the actuator lag after them stay 0).
+        let all = half_car.states().to_vec();
         let mut x = [0.0; 8];
-        x.copy_from_slice(half_car.states());
+        x.copy_from_slice(&all[..8]);
         // (with the built-in bump: dx/dt at the new point; the Road's run does not use it)
+        let mut dx_all = vec![0.0; all.len()];
+        half_car.derivatives(pair[1], &all, &p, &mut dx_all);
         let mut dx = [0.0; 8];
-        half_car.derivatives(pair[1], &x, &p, &mut dx);
+        dx.copy_from_slice(&dx_all[..8]);
         trace.push((x, dx));
     }
     trace

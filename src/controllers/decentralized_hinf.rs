@@ -9,7 +9,8 @@
 //! The FMU declares as many states as its largest design has; a design of lower order leaves the
 //! states beyond its own at zero (x' = 0, no input, no output).
 
-use super::{closed_loop_report, plant_of, Design, LtiControllerModel};
+use super::limited::ControllerModel;
+use super::{closed_loop_report, plant_of, Design};
 use crate::design::hinf::{decentralized, DecentralizedSpec, GammaSpec, Weight};
 use crate::design::Controller;
 use crate::fmi2::variables::Values;
@@ -59,7 +60,7 @@ pub fn preset(number: i32) -> Option<Preset> {
 }
 
 pub fn new_model() -> Box<dyn Model> {
-    Box::new(LtiControllerModel::new(design, INPUTS, [vr::U1, vr::U2]))
+    Box::new(ControllerModel::new(design, INPUTS, [vr::U1, vr::U2], vr::OUTPUT_LIMITS))
 }
 
 /// The design parameters with the preset applied: `preset` = 0 leaves them as they are; a preset

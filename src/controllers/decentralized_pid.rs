@@ -6,7 +6,8 @@
 //! --example pid_levels`, docs/LEVELS.md), and those five parameters must then stay at their
 //! declared defaults: a preset never silently overrides a value the user set.
 
-use super::{closed_loop_report, plant_of, Design, LtiControllerModel};
+use super::limited::ControllerModel;
+use super::{closed_loop_report, plant_of, Design};
 use crate::design::pid::{decentralized, TunedLoop};
 use crate::fmi2::variables::Values;
 use crate::generated::blocks::{PidLoops, PidTuningParameters};
@@ -76,7 +77,7 @@ pub fn with_preset(t: &PidTuningParameters) -> Result<PidTuningParameters, Strin
 static INPUTS: &[usize] = &[vr::X_B, vr::PHI, vr::X_B_REF, vr::PHI_REF];
 
 pub fn new_model() -> Box<dyn Model> {
-    Box::new(LtiControllerModel::new(design, INPUTS, [vr::U1, vr::U2]))
+    Box::new(ControllerModel::new(design, INPUTS, [vr::U1, vr::U2], vr::OUTPUT_LIMITS))
 }
 
 /// The gains and phase margins of both loops (shared with the SequentialPID FMU).

@@ -59,6 +59,8 @@ pub struct ModelInfo {
     /// Whether the modelDescription offers Model Exchange (a continuous-time model, with or
     /// without states).
     pub model_exchange: bool,
+    /// `numberOfEventIndicators` of the modelDescription (Model Exchange).
+    pub event_indicators: usize,
 }
 
 impl ModelInfo {

@@ -206,8 +206,6 @@ type GetRealFn = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, 
 type GetIntegerFn =
     unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Integer) -> fmi2Status;
 type SetRealFn = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Real) -> fmi2Status;
-type SetIntegerFn =
-    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer) -> fmi2Status;
 /// fmi2SetRealInputDerivatives and fmi2GetRealOutputDerivatives (vr, nvr, order, value).
 type SetDerivativesFn = unsafe extern "C" fn(
     fmi2Component,
@@ -223,6 +221,10 @@ type GetDerivativesFn = unsafe extern "C" fn(
     *const fmi2Integer,
     *mut fmi2Real,
 ) -> fmi2Status;
+type SetIntegerFn =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer) -> fmi2Status;
+type SetBooleanFn =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Boolean) -> fmi2Status;
 type InstantiateFn = unsafe extern "C" fn(
     fmi2String,
     fmi2Type,
@@ -249,9 +251,10 @@ struct Functions {
     get_real: GetRealFn,
     get_integer: GetIntegerFn,
     set_real: SetRealFn,
-    set_integer: SetIntegerFn,
     set_real_input_derivatives: SetDerivativesFn,
     get_real_output_derivatives: GetDerivativesFn,
+    set_integer: SetIntegerFn,
+    set_boolean: SetBooleanFn,
     do_step: DoStepFn,
 }
 
@@ -328,13 +331,14 @@ impl LoadedFmu {
                 get_real: std::mem::transmute::<*mut c_void, GetRealFn>(symbol("fmi2GetReal")?),
                 get_integer: std::mem::transmute::<*mut c_void, GetIntegerFn>(symbol("fmi2GetInteger")?),
                 set_real: std::mem::transmute::<*mut c_void, SetRealFn>(symbol("fmi2SetReal")?),
-                set_integer: std::mem::transmute::<*mut c_void, SetIntegerFn>(symbol("fmi2SetInteger")?),
                 set_real_input_derivatives: std::mem::transmute::<*mut c_void, SetDerivativesFn>(symbol(
                     "fmi2SetRealInputDerivatives",
                 )?),
                 get_real_output_derivatives: std::mem::transmute::<*mut c_void, GetDerivativesFn>(symbol(
                     "fmi2GetRealOutputDerivatives",
                 )?),
+                set_integer: std::mem::transmute::<*mut c_void, SetIntegerFn>(symbol("fmi2SetInteger")?),
+                set_boolean: std::mem::transmute::<*mut c_void, SetBooleanFn>(symbol("fmi2SetBoolean")?),
                 do_step: std::mem::transmute::<*mut c_void, DoStepFn>(symbol("fmi2DoStep")?),
             }
         };
@@ -454,7 +458,8 @@ impl Slave<'_> {
     }
 
     /// Sets the variable `name` by its type: fmi2SetReal for a Real, fmi2SetInteger for an Integer
-    /// (`value` must be a whole number in range); a Boolean or String variable is refused.
+    /// (`value` must be a whole number in range), fmi2SetBoolean for a Boolean (true for any value
+    /// but 0); a String variable is refused.
     pub fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), String> {
         let description = &self.fmu.description;
         let variable = description
@@ -476,8 +481,15 @@ impl Slave<'_> {
                 let status = unsafe { (self.fmu.functions.set_integer)(self.component, &reference, 1, &integer) };
                 self.check("fmi2SetInteger", status)
             }
-            VariableType::Boolean | VariableType::Other => Err(format!(
-                "{}.{name} is not a Real or an Integer: this master sets only those",
+            VariableType::Boolean => {
+                // SAFETY: one reference, one value.
+                let status = unsafe {
+                    (self.fmu.functions.set_boolean)(self.component, &reference, 1, &fmi2Boolean::from(value != 0.0))
+                };
+                self.check("fmi2SetBoolean", status)
+            }
+            VariableType::Other => Err(format!(
+                "{}.{name} is not a Real, an Integer or a Boolean: this master sets only those",
                 description.model_identifier
             )),
         }

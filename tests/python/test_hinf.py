@@ -158,9 +158,10 @@ def preset_error(preset: int, reference: str, h: float, tmp_path) -> float:
     """Largest error of x_b, phi, u1, u2 of the main job's run of DecentralizedHinf `preset` at step h against
     the continuous reference, relative to the reference's peak; inf if the run diverged."""
     out = tmp_path / f"preset{preset}_{h:g}"
-    run = subprocess.run([str(BINARY), "--controllers", "DecentralizedHinf", "--no-open-loop", "--no-plots", "--jobs",
-                          "1", "--set", f"DecentralizedHinf.preset={preset}", "--step", repr(h), "--out", str(out)],
-                         capture_output=True, text=True)
+    command = [str(BINARY), "--controllers", "DecentralizedHinf", "--vehicle", "paper", "--no-open-loop",
+               "--no-plots", "--jobs", "1", "--set", f"DecentralizedHinf.preset={preset}", "--step", repr(h),
+               "--out", str(out)]
+    run = subprocess.run(command, capture_output=True, text=True)
     if run.returncode != 0:   # the main job reports a diverged run and exits non-zero
         print(run.stdout[-500:], run.stderr[-500:])
         return float("inf")
