@@ -91,6 +91,11 @@ impl Fmu {
         unsafe { fmi2SetReal(self.c, &r, 1, &value) }
     }
 
+    fn set_integer(&self, name: &str, value: fmi2Integer) -> fmi2Status {
+        let r = vr(self.info, name);
+        unsafe { fmi2SetInteger(self.c, &r, 1, &value) }
+    }
+
     fn get(&self, name: &str) -> (fmi2Status, f64) {
         let r = vr(self.info, name);
         let mut value = 0.0;
@@ -439,7 +444,8 @@ fn a_design_with_more_states_than_declared_is_refused_at_initialization() {
         let fmu = Fmu::new(info, kind);
         unsafe {
             assert_eq!(fmi2SetupExperiment(fmu.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
-            assert_eq!(fmu.set("reduction_cutoff", 1e9), fmi2OK);
+            // A weight of order 8 per loop gives a controller of 28 states.
+            assert_eq!(fmu.set_integer("ws_order", 8), fmi2OK);
             assert_eq!(fmi2EnterInitializationMode(fmu.c), fmi2OK);
             let n = info.states.len();
             let mut x = vec![0.0; n];
@@ -448,11 +454,12 @@ fn a_design_with_more_states_than_declared_is_refused_at_initialization() {
             }
             assert_eq!(fmi2ExitInitializationMode(fmu.c), fmi2Error);
             let message = fmu.last();
-            assert!(message.contains("14 continuous states, the modelDescription declares 10"), "{message}");
-            // The instance is still usable: a valid cutoff initializes.
-            let default = info.variables[vr(info, "reduction_cutoff") as usize].start;
-            let Some(halfcar_fmu::fmi2::variables::StartValue::Real(default)) = default else { panic!() };
-            assert_eq!(fmu.set("reduction_cutoff", default), fmi2OK);
+            let declared = info.states.len();
+            assert!(message.contains(&format!("the {declared} states the FMU declares")), "{message}");
+            // The instance is still usable: the default order initializes.
+            let default = info.variables[vr(info, "ws_order") as usize].start;
+            let Some(halfcar_fmu::fmi2::variables::StartValue::Integer(default)) = default else { panic!() };
+            assert_eq!(fmu.set_integer("ws_order", default), fmi2OK);
             assert_eq!(fmi2ExitInitializationMode(fmu.c), fmi2OK, "{}", fmu.last());
         }
         fmu.assert_no_panic();

@@ -559,6 +559,12 @@ pub const DECENTRALIZED_PI_STATE_FEEDBACK: Fmu = Fmu {
 const DECENTRALIZED_PID_DESIGN: Block = Block {
     rust_name: "PidTuningParameters",
     variables: &[
+        integer_parameter(
+            "preset",
+            0,
+            "Named tuning: 0 = z1, z2, N, w_c1 and w_c2 as set; 1 = robust_best: the smallest peak |x_b| over the bump with phase margin >= 30 deg at every crossover of both loops and the wheel hop no less damped than in the open loop (docs/LEVELS.md). Preset 1 sets those five parameters, which must then stay at their defaults",
+        )
+        .range(0.0, 1.0),
         parameter("z1", 1.0, "rad/s", "First PID zero: C(s) = K_n (s + z1)(s + z2)/(s (s + N))").range(1e-3, 1e5),
         parameter("z2", 5.0, "rad/s", "Second PID zero").range(1e-3, 1e5),
         parameter("N", 2000.0, "rad/s", "Derivative filter pole of both PIDs").range(1.0, 1e8),
@@ -738,9 +744,19 @@ pub const CENTRALIZED_HINF: Fmu = Fmu {
     ],
 };
 
+/// The number of named weights of DecentralizedHinf (`preset` = 1 ..; the weights themselves are
+/// in `crate::controllers::decentralized_hinf::PRESETS`).
+pub const DECENTRALIZED_HINF_PRESETS: usize = 2;
+
 const DECENTRALIZED_HINF_DESIGN: Block = Block {
     rust_name: "DecentralizedHinfDesign",
     variables: &[
+        integer_parameter(
+            "preset",
+            0,
+            "Named weight: 0 = ws_M, ws_A, ws_omega_B, ws_order, wu and reduction_cutoff as set (the defaults: peak |x_b| 0.36 mm over the bump); 1 = sub_0.1mm: omega_B = 500 rad/s, the rest as the defaults (peak |x_b| 73 um); 2 = table_iv: M = 2, A = 1e-8, omega_B = 1e5 rad/s, n = 2, wu = 1e-5, reduction_cutoff = 1e12 (no reduction; RMS x_b 25 pm and phi 18 prad, at or below the paper's Table IV). A preset other than 0 sets those six parameters, which must then stay at their defaults (docs/LEVELS.md)",
+        )
+        .range(0.0, DECENTRALIZED_HINF_PRESETS as f64),
         parameter("p", 1000.0, "rad/s", "Fast filter pole of the decoupler: Dec = G^-1 p^2/(s + p)^2 per channel")
             .range(1.0, 1e7),
         parameter("ws_M", 2.0, "1", "Skogestad weight: high-frequency bound, |S| <= gamma M there").range(POSITIVE, 1e6),
@@ -822,7 +838,8 @@ pub const DECENTRALIZED_HINF: Fmu = Fmu {
         Part::Block(&CLOSED_LOOP_REPORT),
         Part::Block(&HINF_REPORT),
         Part::Block(&DECENTRALIZED_HINF_REPORT),
-        controller_states(10),
+        // the largest preset's order (preset 2: 8 + 2 x 4); lower orders leave the rest at zero
+        controller_states(16),
         Part::Block(&OUTPUT_LIMITS),
     ],
 };

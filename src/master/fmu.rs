@@ -457,25 +457,42 @@ impl Slave<'_> {
         }
     }
 
-    /// Sets a parameter of type Real, Integer (`value` rounded) or Boolean (true for any value
-    /// but 0).
+    /// Sets the variable `name` by its type: fmi2SetReal for a Real, fmi2SetInteger for an Integer
+    /// (`value` must be a whole number in range), fmi2SetBoolean for a Boolean (true for any value
+    /// but 0); a String variable is refused.
     pub fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), String> {
-        let reference = self.fmu.description.reference(name)?;
-        let var_type = self.fmu.description.all.iter().find(|v| v.name == name).map(|v| v.var_type);
-        let f = &self.fmu.functions;
-        // SAFETY: one reference, one value, on our live component.
-        let status = unsafe {
-            match var_type {
-                Some(VariableType::Boolean) => {
-                    (f.set_boolean)(self.component, &reference, 1, &fmi2Boolean::from(value != 0.0))
-                }
-                Some(VariableType::Integer) => {
-                    (f.set_integer)(self.component, &reference, 1, &(value.round() as fmi2Integer))
-                }
-                _ => return self.set(&[reference], &[value]),
+        let description = &self.fmu.description;
+        let variable = description
+            .all
+            .iter()
+            .find(|v| v.name == name)
+            .ok_or_else(|| format!("{} has no variable '{name}'", description.model_identifier))?;
+        let reference = variable.value_reference;
+        match variable.var_type {
+            VariableType::Real => self.set(&[reference], &[value]),
+            VariableType::Integer => {
+                #[allow(clippy::cast_possible_truncation)] // checked: whole and within the i32 range
+                let whole = (value.fract() == 0.0 && value.abs() <= f64::from(fmi2Integer::MAX))
+                    .then_some(value as fmi2Integer);
+                let integer = whole.ok_or_else(|| {
+                    format!("{}.{name} is an Integer: {value} is not a whole number", description.model_identifier)
+                })?;
+                // SAFETY: one reference, one value.
+                let status = unsafe { (self.fmu.functions.set_integer)(self.component, &reference, 1, &integer) };
+                self.check("fmi2SetInteger", status)
             }
-        };
-        self.check(&format!("setting {name}"), status)
+            VariableType::Boolean => {
+                // SAFETY: one reference, one value.
+                let status = unsafe {
+                    (self.fmu.functions.set_boolean)(self.component, &reference, 1, &fmi2Boolean::from(value != 0.0))
+                };
+                self.check("fmi2SetBoolean", status)
+            }
+            VariableType::Other => Err(format!(
+                "{}.{name} is not a Real, an Integer or a Boolean: this master sets only those",
+                description.model_identifier
+            )),
+        }
     }
 
     pub fn references(&self, names: &[&str]) -> Result<Vec<fmi2ValueReference>, String> {

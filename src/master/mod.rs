@@ -60,7 +60,8 @@ pub struct Scenario {
     pub coupling: Coupling,
     pub end_time: f64,
     pub plant_parameters: Vec<(String, f64)>,
-    /// Set on the controller FMU after the plant parameters it shares (its output limits).
+    /// Parameters of the controller FMU (Real, Integer or Boolean, by name: its output limits, the
+    /// main job's --set), set before its initialization after the plant parameters it shares.
     pub controller_parameters: Vec<(String, f64)>,
     /// Keep every `record_every`-th communication point in the trace (and the last one); the
     /// figures of `Run::summary` use every point all the same. 0 or 1: keep all.

@@ -66,6 +66,9 @@ OPTIONS:
                        controller limited to the same forces with anti-windup; docs/VEHICLE.md);
                        both (default): the paper's first, then the honest one
   --fmu-dir DIR        where the packaged FMUs are (default: fmu)
+  --set FMU.NAME=VALUE a parameter of one FMU (Real, or Integer such as DecentralizedHinf.preset=2),
+                       set before its initialization; repeatable. HalfCar.NAME sets a plant
+                       parameter, which the controllers that share it get too (like --speed)
   -h, --help           this text
 
 DEFAULT COMMUNICATION STEPS: the DefaultExperiment stepSize of the controller FMU (of HalfCar for the
@@ -109,6 +112,8 @@ pub struct Options {
     plots: bool,
     jobs: usize,
     plant_parameters: Vec<(String, f64)>,
+    /// --set: (controller model identifier, parameter, value).
+    controller_parameters: Vec<(String, String, f64)>,
     vehicles: Vec<Vehicle>,
 }
 
@@ -125,6 +130,7 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
         plots: true,
         jobs: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
         plant_parameters: Vec::new(),
+        controller_parameters: Vec::new(),
         vehicles: vec![Vehicle::Paper, Vehicle::Physical],
     };
     let mut i = 0;
@@ -178,6 +184,14 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
             "--bump-height" => options.plant_parameters.push(("bump_height".into(), number()?)),
             "--bump-length" => options.plant_parameters.push(("bump_length".into(), number()?)),
             "--bump-time" => options.plant_parameters.push(("bump_time".into(), number()?)),
+            "--set" => {
+                let (fmu, name, v) = parse_setting(value)?;
+                if fmu == "HalfCar" {
+                    options.plant_parameters.push((name, v));
+                } else {
+                    options.controller_parameters.push((fmu, name, v));
+                }
+            }
             "--vehicle" => options.vehicles = Vehicle::parse(value)?,
             _ => return Err(format!("unknown option {flag} (see --help)")),
         }
@@ -207,8 +221,9 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
 }
 
 /// The options that take a value.
-const VALUE_OPTIONS: [&str; 11] = [
+const VALUE_OPTIONS: [&str; 12] = [
     "--fmu-dir",
+    "--set",
     "--out",
     "--step",
     "--end",
@@ -272,6 +287,21 @@ fn check_runs(options: &Options, jobs: &[Option<String>]) -> Result<(Vec<String>
         ));
     }
     Ok((warnings, undersampled))
+}
+
+/// `FMU.NAME=VALUE` of --set.
+fn parse_setting(text: &str) -> Result<(String, String, f64), String> {
+    let bad = || format!("--set: '{text}' is not FMU.NAME=VALUE (e.g. DecentralizedHinf.preset=2)");
+    let (target, value) = text.split_once('=').ok_or_else(bad)?;
+    let (fmu, name) = target.split_once('.').ok_or_else(bad)?;
+    let (fmu, name) = (fmu.trim(), name.trim());
+    if fmu.is_empty() || name.is_empty() {
+        return Err(bad());
+    }
+    match value.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok((fmu.to_string(), name.to_string(), v)),
+        _ => Err(format!("--set {target}: '{value}' is not a number")),
+    }
 }
 
 /// A plant parameter as the run uses it: the override, else the modelDescription default.
@@ -361,11 +391,19 @@ fn run_one(options: &Options, controller: Option<&str>, vehicle: Vehicle) -> Out
             coupling: options.coupling,
             end_time: options.end,
             plant_parameters: [options.plant_parameters.clone(), vehicle.plant_parameters()].concat(),
-            // The force limits go to every controller that has them (UKF_STC's sampled law has none).
+            // The force limits go to every controller that has them (UKF_STC's sampled law has none);
+            // then the --set values of this controller, which override them.
             controller_parameters: vehicle
                 .controller_parameters(|name| plant_parameter(options, name))
                 .into_iter()
                 .filter(|(name, _)| controller_fmu.as_ref().is_some_and(|f| f.description.variables.contains_key(name)))
+                .chain(
+                    options
+                        .controller_parameters
+                        .iter()
+                        .filter(|(fmu, _, _)| Some(fmu.as_str()) == controller)
+                        .map(|(_, name, v)| (name.clone(), *v)),
+                )
                 .collect(),
             record_every: ((options.record / step).round() as usize).max(1),
         };
@@ -417,6 +455,14 @@ fn run_vehicle(options: &Options, vehicle: Vehicle) -> Result<bool, String> {
         jobs.push(None);
     }
     jobs.extend(controllers(options)?.into_iter().map(Some));
+    for (fmu, name, _) in &options.controller_parameters {
+        if !jobs.iter().any(|j| j.as_deref() == Some(fmu.as_str())) {
+            return Err(format!("--set {fmu}.{name}: {fmu} is not one of the controllers of this run"));
+        }
+    }
+    for (fmu, name, value) in &options.controller_parameters {
+        println!("{fmu}: {name} = {value}");
+    }
     if jobs.is_empty() {
         return Err("nothing to run".into());
     }
