@@ -12,7 +12,6 @@ use halfcar_fmu::fmi2::types::*;
 use halfcar_fmu::fmi2::variables::{Causality, StartValue, VarType, VariableInfo};
 use halfcar_fmu::models::MODELS;
 use std::ffi::CString;
-use std::ptr::null;
 
 struct Instance(fmi2Component);
 

@@ -210,8 +210,8 @@ impl Model for LtiControllerModel {
             a: k.a().clone(),
             b: k.b().clone(),
             c: k.c().clone(),
-            d: TwoRows::new(&k.d()),
-            output_rates: packed_columns(&[&ca, &cb, &k.d()]),
+            d: TwoRows::new(k.d()),
+            output_rates: packed_columns(&[&ca, &cb, k.d()]),
             nominals,
         });
         Ok(())
