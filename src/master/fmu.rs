@@ -206,6 +206,12 @@ type GetRealFn = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, 
 type GetIntegerFn =
     unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Integer) -> fmi2Status;
 type SetRealFn = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Real) -> fmi2Status;
+type SetIntegerFn =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer) -> fmi2Status;
+type SetBooleanFn =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Boolean) -> fmi2Status;
+type SetStringFn =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2String) -> fmi2Status;
 /// fmi2SetRealInputDerivatives and fmi2GetRealOutputDerivatives (vr, nvr, order, value).
 type SetDerivativesFn = unsafe extern "C" fn(
     fmi2Component,
@@ -247,6 +253,9 @@ struct Functions {
     get_real: GetRealFn,
     get_integer: GetIntegerFn,
     set_real: SetRealFn,
+    set_integer: SetIntegerFn,
+    set_boolean: SetBooleanFn,
+    set_string: SetStringFn,
     set_real_input_derivatives: SetDerivativesFn,
     get_real_output_derivatives: GetDerivativesFn,
     do_step: DoStepFn,
@@ -325,6 +334,9 @@ impl LoadedFmu {
                 get_real: std::mem::transmute::<*mut c_void, GetRealFn>(symbol("fmi2GetReal")?),
                 get_integer: std::mem::transmute::<*mut c_void, GetIntegerFn>(symbol("fmi2GetInteger")?),
                 set_real: std::mem::transmute::<*mut c_void, SetRealFn>(symbol("fmi2SetReal")?),
+                set_integer: std::mem::transmute::<*mut c_void, SetIntegerFn>(symbol("fmi2SetInteger")?),
+                set_boolean: std::mem::transmute::<*mut c_void, SetBooleanFn>(symbol("fmi2SetBoolean")?),
+                set_string: std::mem::transmute::<*mut c_void, SetStringFn>(symbol("fmi2SetString")?),
                 set_real_input_derivatives: std::mem::transmute::<*mut c_void, SetDerivativesFn>(symbol(
                     "fmi2SetRealInputDerivatives",
                 )?),
@@ -442,11 +454,42 @@ impl Slave<'_> {
         unsafe {
             self.check("fmi2SetupExperiment", (f.setup_experiment)(self.component, 0, 0.0, start_time, 0, 0.0))?;
             for (name, value) in parameters {
-                self.set(&[self.fmu.description.reference(name)?], &[*value])?;
+                self.set_parameter(name, *value)?;
             }
             self.check("fmi2EnterInitializationMode", (f.enter_initialization_mode)(self.component))?;
             self.check("fmi2ExitInitializationMode", (f.exit_initialization_mode)(self.component))
         }
+    }
+
+    /// Sets a parameter of type Real, Integer (`value` rounded) or Boolean (true for any value
+    /// but 0).
+    pub fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), String> {
+        let reference = self.fmu.description.reference(name)?;
+        let var_type = self.fmu.description.all.iter().find(|v| v.name == name).map(|v| v.var_type);
+        let f = &self.fmu.functions;
+        // SAFETY: one reference, one value, on our live component.
+        let status = unsafe {
+            match var_type {
+                Some(VariableType::Boolean) => {
+                    (f.set_boolean)(self.component, &reference, 1, &fmi2Boolean::from(value != 0.0))
+                }
+                Some(VariableType::Integer) => {
+                    (f.set_integer)(self.component, &reference, 1, &(value.round() as fmi2Integer))
+                }
+                _ => return self.set(&[reference], &[value]),
+            }
+        };
+        self.check(&format!("setting {name}"), status)
+    }
+
+    /// Sets a String parameter (before initialization ends).
+    pub fn set_string(&mut self, name: &str, value: &str) -> Result<(), String> {
+        let reference = self.fmu.description.reference(name)?;
+        let text = CString::new(value).map_err(|_| format!("{name}: the text contains a NUL byte"))?;
+        let pointer = text.as_ptr();
+        // SAFETY: one reference, one NUL-terminated string that outlives the call.
+        let status = unsafe { (self.fmu.functions.set_string)(self.component, &reference, 1, &pointer) };
+        self.check(&format!("setting {name}"), status)
     }
 
     pub fn references(&self, names: &[&str]) -> Result<Vec<fmi2ValueReference>, String> {

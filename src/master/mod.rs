@@ -11,6 +11,10 @@
 //!   record; then both do a step of length h from t
 //! ```
 //!
+//! With a road FMU ([`RoadInput`], e.g. `Road.fmu`), each communication point starts with its
+//! outputs `road_front`, `road_rear` -> the plant inputs of the same names (and, interpolating,
+//! their first derivatives), before the plant's outputs are read; the road steps with the others.
+//!
 //! Interpolating, each FMU integrates its inputs over the step as the first-order ramps
 //! y(t) + dy/dt (s - t) (FMI 2.0 section 4.1.2, fmi2SetRealInputDerivatives), on every connection
 //! whose producer declares maxOutputDerivativeOrder >= 1 and whose consumer declares
@@ -62,6 +66,19 @@ pub struct Scenario {
     /// figures of `Run::summary` use every point all the same. 0 or 1: keep all.
     pub record_every: usize,
 }
+
+/// A road FMU driving the plant's inputs `road_front`, `road_rear` (connected by name), with the
+/// parameters to set on it before initialization.
+pub struct RoadInput<'a> {
+    pub fmu: &'a LoadedFmu,
+    /// Real, Integer or Boolean parameters (`Slave::set_parameter`).
+    pub parameters: Vec<(String, f64)>,
+    /// String parameters (a table profile's file).
+    pub strings: Vec<(String, String)>,
+}
+
+/// The names of the road connections: road FMU output -> plant input of the same name.
+pub const ROAD_CONNECTIONS: [&str; 2] = ["road_front", "road_rear"];
 
 /// A co-simulated bump: the (thinned) trace, the figures over every communication point, and
 /// what the controller reports about itself.
@@ -189,6 +206,19 @@ pub fn run_bump(
     scenario: &Scenario,
     parameter: impl Fn(&str) -> f64,
 ) -> Result<Run, String> {
+    run_loop(plant_fmu, controller_fmu, None, scenario, parameter)
+}
+
+/// [`run_bump`] with the plant's road inputs driven by a road FMU (module docs): the three-FMU
+/// system road -> plant <-> controller. The caller sets the plant's own bump to zero if the road
+/// FMU is to be the only road (`Scenario::plant_parameters`).
+pub fn run_loop(
+    plant_fmu: &LoadedFmu,
+    controller_fmu: Option<&LoadedFmu>,
+    road_input: Option<&RoadInput>,
+    scenario: &Scenario,
+    parameter: impl Fn(&str) -> f64,
+) -> Result<Run, String> {
     if !(scenario.step > 0.0 && scenario.end_time > 0.0 && scenario.step.is_finite() && scenario.end_time.is_finite()) {
         return Err(format!("step {} and end time {} must be positive", scenario.step, scenario.end_time));
     }
@@ -208,6 +238,18 @@ pub fn run_bump(
         }
         None => None,
     };
+    let mut road = match road_input {
+        Some(input) => {
+            let mut slave = input.fmu.instantiate("road")?;
+            for (name, text) in &input.strings {
+                slave.set_string(name, text)?;
+            }
+            let parameters: Vec<(&str, f64)> = input.parameters.iter().map(|(n, v)| (n.as_str(), *v)).collect();
+            slave.initialize(0.0, &parameters)?;
+            Some(slave)
+        }
+        None => None,
+    };
     let wiring = wire(&plant, controller.as_ref())?;
     // Which connections carry first-order derivatives: the producer gives them, the consumer
     // takes them (the modelDescriptions' CoSimulation attributes).
@@ -220,6 +262,13 @@ pub fn run_bump(
         Some(c) => (interpolates(&plant, c), interpolates(c, &plant)),
         None => (false, false),
     };
+    let (road_outputs, road_inputs) = match road.as_ref() {
+        Some(r) => (r.references(&ROAD_CONNECTIONS)?, plant.references(&ROAD_CONNECTIONS)?),
+        None => (Vec::new(), Vec::new()),
+    };
+    let ramp_road = road.as_ref().is_some_and(|r| interpolates(r, &plant));
+    let mut heights = [0.0; 2];
+    let mut height_rates = [0.0; 2];
     let mut names = wiring.plant_output_names.clone();
     names.extend(["u1".to_string(), "u2".to_string()]);
     let mut accumulator = Accumulator::new(&names, scenario.end_time, &parameter)?;
@@ -243,6 +292,14 @@ pub fn run_bump(
     let mut done = 0;
     for k in 0..=steps {
         let time = k as f64 * scenario.step;
+        if let Some(road) = road.as_mut() {
+            road.get(&road_outputs, &mut heights)?;
+            plant.set(&road_inputs, &heights)?;
+            if ramp_road {
+                road.get_output_derivatives(&road_outputs, &mut height_rates)?;
+                plant.set_input_derivatives(&road_inputs, &height_rates)?;
+            }
+        }
         plant.get(&wiring.plant_outputs, &mut y)?;
         if let Some(controller) = controller.as_mut() {
             if y.iter().any(|v| !v.is_finite()) {
@@ -299,11 +356,17 @@ pub fn run_bump(
         if let Some(controller) = controller.as_mut() {
             controller.do_step(time, scenario.step)?;
         }
+        if let Some(road) = road.as_mut() {
+            road.do_step(time, scenario.step)?;
+        }
         done += 1;
     }
     plant.terminate()?;
     if let Some(controller) = controller.as_mut() {
         controller.terminate()?;
+    }
+    if let Some(road) = road.as_mut() {
+        road.terminate()?;
     }
     let summary = accumulator.finish(&parameter);
     Ok(Run { trace, summary, steps: done, diverged_at, controller_parameters })
