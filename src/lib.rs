@@ -18,6 +18,7 @@ pub mod design;
 pub mod fmi2;
 pub mod halfcar;
 pub mod interface;
+pub mod linearize;
 pub mod lti;
 #[cfg(feature = "master")]
 pub mod master;
