@@ -5,7 +5,8 @@
 //!   the paper's cosine bump (eq. 1) and a pothole, a sine and a swept sine in space, a measured
 //!   (distance, height) table; [`iso8608`]: ISO 8608 random roads of class A to H, reproducible
 //!   bit for bit from a seed.
-//! - [`weighting`]: the ISO 2631-1 frequency weighting Wk and the weighted RMS acceleration.
+//! - [`weighting`]: the ISO 2631-1 frequency weighting Wk and the weighted RMS acceleration;
+//!   [`comfort`]: the comfort reactions of ISO 2631-1 Annex C to a weighted RMS.
 //! - [`metrics`]: the seat acceleration a_b - l phi'', the dynamic tyre load over the static load
 //!   (road holding), the suspension working space, from simulated traces.
 //! - [`response`]: frequency responses from the road to the ride quantities of the linear model,
@@ -16,6 +17,7 @@
 //! positive nose down, the front suspension attachment at x_b - b1 phi and the rear one at
 //! x_b + b2 phi; a point l ahead of the centre of mass moves by x_b - l phi.
 
+pub mod comfort;
 pub mod iso8608;
 pub mod iso8608_band;
 pub mod metrics;
