@@ -3,8 +3,10 @@
 //! the paper's Tables III and IV with the physics beside it, and writes traces, the table (CSV,
 //! JSON, Markdown) and plots.
 
+mod html;
 mod plots;
 mod report;
+mod roads;
 
 use halfcar_fmu::design::analysis::{damping_ratio, nearest_pole};
 use halfcar_fmu::design::linalg::eigenvalues;
@@ -32,6 +34,7 @@ fn help() -> String {
         steps.push_str(line.trim_end());
         steps.push('\n');
     }
+    let road_options = roads::help();
     format!(
         "\
 halfcar: co-simulate the HalfCar FMU over the paper's road bump, open loop and in closed loop
@@ -58,6 +61,9 @@ OPTIONS:
   --record SECONDS     sampling interval of the written traces and plots (default: 0.001, or the
                        step if larger; the table uses every communication point)
   --jobs N             runs in parallel (default: the number of CPUs)
+{road_options}  --report FILE        also write one self-contained HTML page (plots inline, no network) with
+                       every table, the bump and road traces and the transmissibility of every
+                       loop (implies --roads)
   --no-plots           write no PNG
   --fmu-dir DIR        where the packaged FMUs are (default: fmu)
   -h, --help           this text
@@ -101,6 +107,8 @@ pub struct Options {
     plots: bool,
     jobs: usize,
     plant_parameters: Vec<(String, f64)>,
+    road: roads::RoadOptions,
+    report: Option<PathBuf>,
 }
 
 fn parse(args: &[String]) -> Result<Option<Options>, String> {
@@ -116,6 +124,8 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
         plots: true,
         jobs: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
         plant_parameters: Vec::new(),
+        road: roads::RoadOptions::default(),
+        report: None,
     };
     let mut i = 0;
     while i < args.len() {
@@ -134,6 +144,11 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
             }
             "--hold" => {
                 options.coupling = Coupling::Hold;
+                i += 1;
+                continue;
+            }
+            "--roads" => {
+                options.road.enabled = true;
                 i += 1;
                 continue;
             }
@@ -165,7 +180,14 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
             "--bump-height" => options.plant_parameters.push(("bump_height".into(), number()?)),
             "--bump-length" => options.plant_parameters.push(("bump_length".into(), number()?)),
             "--bump-time" => options.plant_parameters.push(("bump_time".into(), number()?)),
-            _ => return Err(format!("unknown option {flag} (see --help)")),
+            "--report" => {
+                options.report = Some(value.into());
+                options.road.enabled = true;
+            }
+            _ => match roads::parse_flag(&mut options.road, flag, value) {
+                Some(result) => result?,
+                None => return Err(format!("unknown option {flag} (see --help)")),
+            },
         }
         i += 2;
     }
@@ -401,13 +423,22 @@ fn run(options: &Options) -> Result<bool, String> {
             0.07 / open.summary.peak_x_b
         );
     }
+    let mut road_ok = true;
+    if options.road.enabled {
+        let road_outcomes = roads::scenario(options, &jobs)?;
+        road_ok = road_outcomes.iter().all(|o| o.result.is_ok());
+        if let Some(path) = &options.report {
+            html::write(path, options, &jobs, &rows, &outcomes, &road_outcomes)?;
+            println!("report written to {}", path.display());
+        }
+    }
     let failed: Vec<&Outcome> = outcomes.iter().filter(|o| o.result.is_err()).collect();
     for outcome in &failed {
         if let Err(e) = &outcome.result {
             eprintln!("halfcar: {}: {e}", outcome.name);
         }
     }
-    Ok(failed.is_empty())
+    Ok(failed.is_empty() && road_ok)
 }
 
 fn main() {

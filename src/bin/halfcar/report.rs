@@ -135,7 +135,7 @@ fn name_text(row: &Row) -> String {
 }
 
 /// The two tables: (header, cells) each.
-fn tables(rows: &[Row]) -> [(Vec<&'static str>, Vec<Vec<String>>); 2] {
+pub fn tables(rows: &[Row]) -> [(Vec<&'static str>, Vec<Vec<String>>); 2] {
     let paper = rows
         .iter()
         .map(|r| {
