@@ -13,7 +13,7 @@ use super::roads::{self, RoadOutcome};
 use super::{plant_parameter, Options, Outcome};
 use halfcar_fmu::design::ride::comfort::BANDS;
 use halfcar_fmu::design::ride::metrics::static_loads;
-use halfcar_fmu::design::ride::response::{log_frequencies, wheelbase_delay, RideModel, RideOutput};
+use halfcar_fmu::design::ride::response::{log_frequencies, wheelbase_delay, RideModel, RideOutput, RideResponse};
 use halfcar_fmu::halfcar::parameters::HalfCarParameters;
 use halfcar_fmu::master::Trace;
 use std::fmt::Write as _;
@@ -348,12 +348,12 @@ var e=document.getElementById('render-check');e.setAttribute('data-svgs',svgs.le
 e.setAttribute('data-tables',document.querySelectorAll('table').length);\
 e.textContent=bad.length?'render check failed: '+bad.join(', '):'render check passed';})();</script>";
 
-/// The transmissibility of every loop that has a linear model, per quantity.
-fn transmissibility(out: &mut String, options: &Options, jobs: &[Option<String>]) {
+/// The frequency responses of every loop that has a linear model (name, responses at
+/// [`frequencies`]), and one line for each that has none.
+pub fn responses(options: &Options, jobs: &[Option<String>]) -> (Vec<(String, Vec<RideResponse>)>, Vec<String>) {
     let p = HalfCarParameters::default();
-    let speed = roads::speed(options);
-    let delay = wheelbase_delay(&p, speed);
-    let frequencies = log_frequencies(BAND.0, BAND.1, BAND.2);
+    let delay = wheelbase_delay(&p, roads::speed(options));
+    let frequencies = frequencies();
     let mut notes = Vec::new();
     let mut responses = Vec::new();
     for job in jobs {
@@ -367,6 +367,53 @@ fn transmissibility(out: &mut String, options: &Options, jobs: &[Option<String>]
             Err(e) => notes.push(format!("{name}: {e}")),
         }
     }
+    (responses, notes)
+}
+
+/// The frequencies of the transmissibility, Hz.
+pub fn frequencies() -> Vec<f64> {
+    log_frequencies(BAND.0, BAND.1, BAND.2)
+}
+
+/// `transmissibility.json`: `{"speed", "delay", "frequencies": [Hz], "runs": {name: {output: [|H|]}},
+/// "none": [why a loop has none]}`, every [`RideOutput`] by its name.
+pub fn write_responses(options: &Options, jobs: &[Option<String>]) -> Result<(), String> {
+    let (responses, notes) = responses(options, jobs);
+    let list = |values: &mut dyn Iterator<Item = f64>| -> String {
+        values.map(|v| if v.is_finite() { format!("{v:?}") } else { "null".into() }).collect::<Vec<_>>().join(", ")
+    };
+    let speed = roads::speed(options);
+    let mut out = format!(
+        "{{\n  \"speed\": {speed:?},\n  \"delay\": {:?},\n  \"frequencies\": [{}],\n  \"runs\": {{",
+        wheelbase_delay(&HalfCarParameters::default(), speed),
+        list(&mut frequencies().into_iter())
+    );
+    for (i, (name, r)) in responses.iter().enumerate() {
+        let _ = write!(out, "{}\n    \"{}\": {{", if i == 0 { "" } else { "," }, name);
+        for (j, output) in RideOutput::ALL.iter().enumerate() {
+            let _ = write!(
+                out,
+                "{}\"{}\": [{}]",
+                if j == 0 { "" } else { ", " },
+                output.name(),
+                list(&mut r.iter().map(|x| x.get(*output).norm()))
+            );
+        }
+        out.push('}');
+    }
+    let notes: Vec<String> =
+        notes.iter().map(|n| format!("\"{}\"", n.replace('\\', "\\\\").replace('"', "\\\""))).collect();
+    let _ = write!(out, "\n  }},\n  \"none\": [{}]\n}}\n", notes.join(", "));
+    let path = options.out.join("transmissibility.json");
+    std::fs::write(&path, out).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// The transmissibility of every loop that has a linear model, per quantity.
+fn transmissibility(out: &mut String, options: &Options, jobs: &[Option<String>]) {
+    let p = HalfCarParameters::default();
+    let speed = roads::speed(options);
+    let delay = wheelbase_delay(&p, speed);
+    let (responses, notes) = responses(options, jobs);
     let quantities = [
         (RideOutput::BodyAcceleration, "|a_b / road|", "(m/s²)/m", "body heave acceleration at the centre of mass"),
         (RideOutput::BodyHeave, "|x_b / road|", "m/m", "body heave"),

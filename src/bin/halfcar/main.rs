@@ -427,6 +427,7 @@ fn run(options: &Options) -> Result<bool, String> {
     if options.road.enabled {
         let road_outcomes = roads::scenario(options, &jobs)?;
         road_ok = road_outcomes.iter().all(|o| o.result.is_ok());
+        html::write_responses(options, &jobs)?;
         if let Some(path) = &options.report {
             html::write(path, options, &jobs, &rows, &outcomes, &road_outcomes)?;
             println!("report written to {}", path.display());
