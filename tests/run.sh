@@ -22,6 +22,8 @@ if [ ! -x "$ROOT/.venv/bin/python" ]; then
 fi
 command -v cc >/dev/null 2>&1 \
     || missing "no C compiler cc on PATH (Rust links with it, the C-client test compiles with it): install gcc or clang (Debian: apt-get install gcc)"
+command -v chromium >/dev/null 2>&1 \
+    || missing "chromium is not on PATH (tests/python/test_report.py renders the main job's HTML report in it, headless): install it (Debian: apt-get install chromium)"
 
 # (a) Python environment at .venv, reinstalled when tests/requirements.txt changes
 VENV="$ROOT/.venv"

@@ -28,6 +28,8 @@ from test_main_job import run_binary
 CONTROLLER = "CentralizedPI"
 CLASS = "C"
 ISO_CLASS = 2
+# A second class: the loop is linear and, for one seed, class D is exactly twice class C.
+DOUBLE = "D"
 SEED = 1
 WARMUP = 2.0
 DURATION = 20.0
@@ -142,7 +144,7 @@ def three_fmu_loop(road_params: dict, t_end: float, step: float, record_every: i
 @pytest.fixture(scope="module")
 def main_job(tmp_path_factory):
     out = tmp_path_factory.mktemp("roads")
-    run_binary("--controllers", CONTROLLER, "--no-plots", "--end", "1", "--roads", "--road-classes", CLASS,
+    run_binary("--controllers", CONTROLLER, "--no-plots", "--end", "1", "--roads", "--road-classes", f"{CLASS},{DOUBLE}",
                "--road-seed", str(SEED), "--road-time", str(DURATION), "--road-warmup", str(WARMUP), "--out", str(out))
     roads = json.loads((out / "roads.json").read_text())
     responses = json.loads((out / "transmissibility.json").read_text())
@@ -235,3 +237,30 @@ def test_a_chirp_road_through_the_fmus_gives_the_linear_models_transmissibility(
         worst = int(np.argmax(error))
         print(f"{name}: worst {error[worst]:.3%} at {model_f[band][worst]:.2f} Hz; median {np.median(error):.3%}")
         assert np.all(error < 0.02), (name, model_f[band][worst], error[worst])
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--road-classes", "Z"], "not an ISO 8608 class"),
+    (["--road-classes", ","], "no class given"),
+    (["--road-seed", "-1"], "whole number from 0 to 2147483647"),
+    (["--road-time", "0"], "must be positive"),
+    (["--road-speed", "fast"], "not a number"),
+])
+def test_bad_road_options_are_reported_in_one_line(args, message, tmp_path):
+    result = run_binary("--out", str(tmp_path), "--roads", *args, check=False)
+    assert result.returncode == 2, (result.stdout, result.stderr)
+    assert message in result.stderr and len(result.stderr.strip().splitlines()) == 1, result.stderr
+    assert "panicked" not in result.stderr
+
+
+def test_a_road_of_the_next_class_doubles_every_figure_of_a_linear_loop(main_job):
+    """ISO 8608 classes differ by 4 in Gd(n0): for one seed the class D road is exactly twice the
+    class C one (src/design/ride/iso8608.rs), so every figure of the linear loop doubles, through
+    the FMUs, the master and the metrics, to rounding."""
+    roads, _ = main_job
+    rows = {r["class"]: r for r in roads["runs"] if r["run"] == CONTROLLER}
+    homogeneous = ["a_w_centre", "a_w_seat", "rms_a_b", "tyre_load_front", "tyre_load_rear", "tyre_load_ratio_front",
+                   "sws_rms_front", "sws_peak_rear", "rms_u1", "peak_u2"]
+    for name in homogeneous:
+        assert rows[DOUBLE][name] == pytest.approx(2 * rows[CLASS][name], rel=1e-12), name
+    assert rows[DOUBLE]["mean_power"] == pytest.approx(4 * rows[CLASS]["mean_power"], rel=1e-12)

@@ -282,6 +282,21 @@ fn svg(plot: &Plot) -> String {
     out
 }
 
+/// "RMS / peak" on two lines, and a figure's share in brackets, "896.5 N (8.18 %)", below it.
+fn two_lines(text: &str) -> String {
+    let text = text.replace(" / ", "<br>");
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text.as_str();
+    while let Some(i) = rest.find(" (") {
+        let digit = rest[i + 2..].starts_with(|c: char| c.is_ascii_digit());
+        out.push_str(&rest[..i]);
+        out.push_str(if digit { "<br>(" } else { " (" });
+        rest = &rest[i + 2..];
+    }
+    out.push_str(rest);
+    out
+}
+
 fn table(out: &mut String, header: &[&str], rows: &[Result<Vec<String>, String>]) {
     out.push_str("<div class=\"wide\"><table><thead><tr>");
     for h in header {
@@ -303,7 +318,7 @@ fn table(out: &mut String, header: &[&str], rows: &[Result<Vec<String>, String>]
                         "td"
                     };
                     // "RMS / peak" and "load (share)" on two lines, so that the widest table fits a page.
-                    let text = escape(c).replace(" / ", "<br>").replace(" (", "<br>(");
+                    let text = two_lines(&escape(c));
                     let _ = write!(out, "<{tag}>{text}</{}>", &tag[..2]);
                 }
                 out.push_str("</tr>");
@@ -468,7 +483,11 @@ pub fn write(
         out,
         "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>halfcar_fmu: controllers on the paper's bump and on ISO 8608 roads</title><style>{STYLE}</style></head><body>"
     );
-    out.push_str("<h1>Active half-car suspension: eleven loops on the paper's bump and on ISO 8608 roads</h1>");
+    let _ = write!(
+        out,
+        "<h1>Active half-car suspension: {} loops on the paper's bump and on ISO 8608 roads</h1>",
+        jobs.len()
+    );
     let v = plant_parameter(options, "speed");
     let _ = write!(
         out,
@@ -543,7 +562,7 @@ pub fn write(
          a_w: ISO 2631-1 Wk-weighted RMS acceleration, at the centre of mass and at a seat {} m ahead of it; comfort: the reactions of ISO 2631-1 Annex C.2.3 \
          ({}). Tyre load: RMS dynamic tyre load, in % of the static load (front {}, rear {}). SWS: suspension working space. \
          Tyre off road: share of the time the linear tyre is extended beyond its static compression (a real one would leave the road). \
-         RMS growth above {}: the response grows with time (an undamped mode driven by the road), its figures depend on the run's length.</p>",
+         RMS growth above {}: NOT SETTLED, the response still grows at the end of the run (a lightly damped or undamped mode driven by the road), so its figures depend on the run's length.</p>",
         options.road.seed,
         options.road.seat,
         escape(&bands.join("; ")),

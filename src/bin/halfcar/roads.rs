@@ -36,7 +36,7 @@ use std::time::Instant;
 
 /// Simulated time of a road run after the warm-up, s (docs/RIDE.md: the convergence of a_w
 /// with it).
-pub const DEFAULT_DURATION: f64 = 20.0;
+pub const DEFAULT_DURATION: f64 = 30.0;
 /// Time before the figures start, s: the loops' response to the road's start has decayed.
 pub const DEFAULT_WARMUP: f64 = 2.0;
 /// Seat position ahead of the centre of mass, m.
@@ -389,10 +389,14 @@ pub const GROWTH_LIMIT: f64 = 1.3;
 pub fn cells(outcome: &RoadOutcome) -> Result<Vec<String>, String> {
     match &outcome.result {
         Ok((_, Some(f))) => {
-            let ms2 = |v: f64| si(v, "m/s²");
+            // m/s^2 throughout (the unit of ISO 2631-1's comfort ranges), 4 significant digits.
+            let ms2 = |v: f64| if v >= 0.01 || v == 0.0 { format!("{v:.4} m/s²") } else { format!("{v:.3e} m/s²") };
             let share = |v: f64| if v == 0.0 { "0".to_string() } else { format!("{:.2} %", 100.0 * v) };
-            let growth =
-                if f.growth > GROWTH_LIMIT { format!("{:.2} GROWS", f.growth) } else { format!("{:.2}", f.growth) };
+            let growth = if f.growth > GROWTH_LIMIT {
+                format!("{:.2} NOT SETTLED", f.growth)
+            } else {
+                format!("{:.2}", f.growth)
+            };
             Ok(vec![
                 outcome.name.clone(),
                 ms2(f.a_w_centre),
@@ -484,7 +488,7 @@ pub fn text_tables(options: &Options, outcomes: &[RoadOutcome]) -> String {
         out,
         "static tyre loads: front {}, rear {}; SWS: suspension working space (deflection); seat {} m ahead of the centre of mass;\n\
          tyre off road: share of the time the tyre is extended beyond its static compression (the linear tyre pulls on the road);\n\
-         RMS growth: RMS tyre deflection over the second half of the window / the first half, above {GROWTH_LIMIT}: GROWS (does not settle)",
+         RMS growth: RMS tyre deflection over the second half of the window / the first half, above {GROWTH_LIMIT}: NOT SETTLED (the figures depend on the run length)",
         si(loads.front, "N"),
         si(loads.rear, "N"),
         options.road.seat
