@@ -264,3 +264,28 @@ def test_a_road_of_the_next_class_doubles_every_figure_of_a_linear_loop(main_job
     for name in homogeneous:
         assert rows[DOUBLE][name] == pytest.approx(2 * rows[CLASS][name], rel=1e-12), name
     assert rows[DOUBLE]["mean_power"] == pytest.approx(4 * rows[CLASS]["mean_power"], rel=1e-12)
+
+
+def test_help_explains_the_road_options():
+    text = run_binary("--help").stdout
+    for option in ("--roads", "--road-classes", "--road-speed", "--road-seed", "--road-time", "--road-warmup", "--seat",
+                   "--report"):
+        assert option in text, option
+
+
+def test_a_loop_that_diverges_on_the_road_has_one_line_and_no_figures(tmp_path):
+    """DecentralizedPID is unstable when sampled at 5 ms (test_main_job.py): on the road too its run
+    ends where it blows up, the table and the report say so in one line, and no figure is given."""
+    report = tmp_path / "sub" / "report.html"
+    result = run_binary("--controllers", "DecentralizedPID", "--no-open-loop", "--step", "5e-3", "--no-plots",
+                        "--roads", "--road-classes", "A", "--road-time", "5", "--report", str(report),
+                        "--out", str(tmp_path), check=False)
+    assert result.returncode == 0 and "panicked" not in result.stderr, result.stderr
+    row = json.loads((tmp_path / "roads.json").read_text())["runs"][0]
+    assert row["diverged_at"] is not None and "a_w_centre" not in row
+    line = f"DecentralizedPID: the loop diverged at t = {row['diverged_at']:.4f} s: no figures"
+    assert line in result.stdout
+    html = report.read_text()
+    assert line in html
+    road_tables = html.split('id="roads"', 1)[1].split('id="transmissibility"', 1)[0]
+    assert 'data-run="DecentralizedPID"' not in road_tables

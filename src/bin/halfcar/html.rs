@@ -640,5 +640,8 @@ pub fn write(
     out.push_str("<p id=\"render-check\">render check not run</p>");
     out.push_str(CHECK);
     out.push_str("</body></html>\n");
+    if let Some(folder) = path.parent().filter(|f| !f.as_os_str().is_empty()) {
+        std::fs::create_dir_all(folder).map_err(|e| format!("{}: {e}", folder.display()))?;
+    }
     std::fs::write(path, out).map_err(|e| format!("{}: {e}", path.display()))
 }
