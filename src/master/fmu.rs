@@ -7,7 +7,6 @@ use serde::Deserialize;
 use std::collections::HashMap;
 use std::ffi::{c_void, CStr, CString};
 use std::path::{Path, PathBuf};
-use std::ptr::null;
 
 #[derive(Deserialize)]
 struct ModelDescriptionXml {
@@ -360,15 +359,39 @@ impl LoadedFmu {
             stepFinished: None,
             componentEnvironment: std::ptr::null_mut(),
         });
+        // fmuResourceLocation (FMI 2.0 section 2.1.5): a file URI of the unzipped resources folder.
+        let resources = CString::new(file_uri(&self.unzipped.join("resources"))).map_err(|e| e.to_string())?;
         // SAFETY: a valid call of fmi2Instantiate; callbacks outlive the instance (kept in Slave).
         let component = unsafe {
-            (self.functions.instantiate)(name_c.as_ptr(), fmi2CoSimulation, guid.as_ptr(), null(), &*callbacks, 0, 0)
+            (self.functions.instantiate)(
+                name_c.as_ptr(),
+                fmi2CoSimulation,
+                guid.as_ptr(),
+                resources.as_ptr(),
+                &*callbacks,
+                0,
+                0,
+            )
         };
         if component.is_null() {
             return Err(format!("{}: fmi2Instantiate failed", self.description.model_identifier));
         }
         Ok(Slave { fmu: self, component, _callbacks: callbacks, name: name.to_string() })
     }
+}
+
+/// `file://` and the absolute path, every byte but the unreserved ones and '/' percent-encoded
+/// (RFC 3986 section 2).
+fn file_uri(path: &Path) -> String {
+    let mut uri = String::from("file://");
+    for byte in path.to_string_lossy().bytes() {
+        if byte.is_ascii_alphanumeric() || b"-._~/".contains(&byte) {
+            uri.push(byte as char);
+        } else {
+            uri.push_str(&format!("%{byte:02X}"));
+        }
+    }
+    uri
 }
 
 impl Drop for LoadedFmu {
