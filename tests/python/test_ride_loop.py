@@ -16,11 +16,13 @@ welch) from the front road to a_b.
 from __future__ import annotations
 
 import json
+import zipfile
 
 import numpy as np
 import pytest
 from scipy import signal
 
+from conftest import REPO
 from cosim import load
 from fmpy.fmi2 import fmi2Integer, fmi2Real, fmi2True, fmi2ValueReference
 from test_main_job import run_binary
@@ -245,6 +247,8 @@ def test_a_chirp_road_through_the_fmus_gives_the_linear_models_transmissibility(
     (["--road-seed", "-1"], "whole number from 0 to 2147483647"),
     (["--road-time", "0"], "must be positive"),
     (["--road-speed", "fast"], "not a number"),
+    (["--road-table", "/nonexistent/road.csv"], "no such file"),
+    (["--road-table", str(REPO / "tests" / "python" / "test_ride_loop.py")], "expected two (distance, height)"),
 ])
 def test_bad_road_options_are_reported_in_one_line(args, message, tmp_path):
     result = run_binary("--out", str(tmp_path), "--roads", *args, check=False)
@@ -289,3 +293,19 @@ def test_a_loop_that_diverges_on_the_road_has_one_line_and_no_figures(tmp_path):
     assert line in html
     road_tables = html.split('id="roads"', 1)[1].split('id="transmissibility"', 1)[0]
     assert 'data-run="DecentralizedPID"' not in road_tables
+
+
+def test_a_measured_road_from_the_road_fmus_resources_is_the_same_file_given_by_path(tmp_path):
+    """--road-table with the name of the table Road.fmu ships (a 75 mm road hump from 10 m): the
+    FMU finds it in its resources folder, which the master hands to fmi2Instantiate, and the run is
+    bit for bit the one with the same file given by its path."""
+    with zipfile.ZipFile(REPO / "fmu" / "Road.fmu") as fmu:
+        (tmp_path / "hump.csv").write_bytes(fmu.read("resources/road_profile.csv"))
+    rows = []
+    for table, out in (("road_profile.csv", tmp_path / "shipped"), (str(tmp_path / "hump.csv"), tmp_path / "given")):
+        run_binary("--controllers", "LQR", "--no-plots", "--end", "1", "--roads", "--road-classes", "none",
+                   "--road-table", table, "--road-time", "3", "--road-warmup", "0", "--out", str(out))
+        rows.append(json.loads((out / "roads.json").read_text())["runs"])
+    for shipped, given in zip(*rows):
+        assert shipped["class"] == "table" and shipped["sws_peak_front"] > 0.03, shipped
+        assert shipped == given

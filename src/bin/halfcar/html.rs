@@ -570,18 +570,18 @@ pub fn write(
         si(loads.rear, "N"),
         roads::GROWTH_LIMIT
     );
-    for &class in &options.road.classes {
-        let _ = write!(out, "<h3>{}</h3>", escape(&roads::title(options, class)));
+    for road in options.road.roads() {
+        let _ = write!(out, "<h3>{}</h3>", escape(&roads::title(options, &road)));
         let rows: Vec<Result<Vec<String>, String>> =
-            roads::of_class(road_outcomes, class).into_iter().map(roads::cells).collect();
+            roads::of_road(road_outcomes, &road).into_iter().map(roads::cells).collect();
         table(&mut out, &roads::HEADER, &rows);
     }
     // Traces of one class: C if it was run, else the first.
-    let class =
-        options.road.classes.iter().copied().find(|c| c.letter() == 'C').or(options.road.classes.first().copied());
-    if let Some(class) = class {
+    let all = options.road.roads();
+    let shown = all.iter().find(|r| r.key() == "C").or(all.first());
+    if let Some(road) = shown {
         let window = (options.road.warmup, options.road.warmup + options.road.duration.min(10.0));
-        let runs: Vec<(&str, &Trace)> = roads::of_class(road_outcomes, class)
+        let runs: Vec<(&str, &Trace)> = roads::of_road(road_outcomes, road)
             .into_iter()
             .filter_map(|o| o.result.as_ref().ok().map(|(run, _)| (o.name.as_str(), &run.trace)))
             .collect();
@@ -591,7 +591,7 @@ pub fn write(
                 .filter_map(|c| trace_series(c, first, c, 1.0, window))
                 .collect();
             let plot = Plot {
-                title: format!("Class {} road under the wheels", class.letter()),
+                title: format!("The {} road under the wheels", road.label()),
                 x_label: "time (s)".into(),
                 y_label: "road height".into(),
                 y_unit: "m".into(),
@@ -614,7 +614,7 @@ pub fn write(
             let series =
                 runs.iter().filter_map(|(name, trace)| trace_series(name, trace, column, scale, window)).collect();
             let plot = Plot {
-                title: format!("Class {} road: {label}(t)", class.letter()),
+                title: format!("The {} road: {label}(t)", road.label()),
                 x_label: "time (s)".into(),
                 y_label: label.into(),
                 y_unit: unit.into(),
@@ -626,8 +626,8 @@ pub fn write(
                 &mut out,
                 &plot,
                 &format!(
-                    "{label} of every loop on the class {} road, {} .. {} s (min and max per pixel column).",
-                    class.letter(),
+                    "{label} of every loop on the {} road, {} .. {} s (min and max per pixel column).",
+                    road.label(),
                     window.0,
                     window.1
                 ),

@@ -24,6 +24,7 @@ use halfcar_fmu::design::ride::iso8608::RoadClass;
 use halfcar_fmu::design::ride::metrics::{
     dynamic_tyre_load, static_loads, working_space, BodyAcceleration, WorkingSpace,
 };
+use halfcar_fmu::design::ride::road::TableProfile;
 use halfcar_fmu::design::ride::weighting::{rms, weighted_trace, WK};
 use halfcar_fmu::halfcar::parameters::HalfCarParameters;
 use halfcar_fmu::interface::fmus::profile_kind;
@@ -49,6 +50,8 @@ pub const DEFAULT_CLASSES: &str = "A,B,C,D";
 pub struct RoadOptions {
     pub enabled: bool,
     pub classes: Vec<RoadClass>,
+    /// A measured profile (Road.fmu's `table_file`): run after the classes.
+    pub table: Option<String>,
     /// m/s; None: the plant's speed (its `--speed` or default).
     pub speed: Option<f64>,
     pub seed: u64,
@@ -62,12 +65,47 @@ impl Default for RoadOptions {
         RoadOptions {
             enabled: false,
             classes: parse_classes(DEFAULT_CLASSES).unwrap_or_default(),
+            table: None,
             speed: None,
             seed: 1,
             duration: DEFAULT_DURATION,
             warmup: DEFAULT_WARMUP,
             seat: DEFAULT_SEAT,
         }
+    }
+}
+
+/// One road of the scenario.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Road {
+    /// ISO 8608 random road of the class (Road.fmu profile 4).
+    Iso(RoadClass),
+    /// A (distance, height) table (Road.fmu profile 5): the file as the Road FMU is given it.
+    Table(String),
+}
+
+impl Road {
+    /// "C", or "table": the `class` of roads.json.
+    pub fn key(&self) -> String {
+        match self {
+            Road::Iso(class) => class.letter().to_string(),
+            Road::Table(_) => "table".into(),
+        }
+    }
+
+    /// "class C" or "table <file>".
+    pub fn label(&self) -> String {
+        match self {
+            Road::Iso(class) => format!("class {}", class.letter()),
+            Road::Table(file) => format!("table {file}"),
+        }
+    }
+}
+
+impl RoadOptions {
+    /// The classes, then the table.
+    pub fn roads(&self) -> Vec<Road> {
+        self.classes.iter().map(|c| Road::Iso(*c)).chain(self.table.clone().map(Road::Table)).collect()
     }
 }
 
@@ -78,7 +116,10 @@ pub fn help() -> String {
   --roads              also run every loop over ISO 8608 random roads (Road.fmu -> HalfCar with its
                        bump height 0 <-> controller) and print ride comfort (ISO 2631-1 Wk), road
                        holding, working space and forces per road
-  --road-classes A,B   the ISO 8608 classes (A .. H; default: {DEFAULT_CLASSES})
+  --road-classes A,B   the ISO 8608 classes (A .. H; 'none': only --road-table; default: {DEFAULT_CLASSES})
+  --road-table FILE    also a measured road: a CSV of (distance m, height m) rows (Road.fmu's table_file;
+                       a name that is not a file here is looked up in the FMU's resources, which ship
+                       road_profile.csv, a road hump at 10 m)
   --road-speed M_PER_S speed on the roads (default: --speed, i.e. 60 km/h)
   --road-seed N        seed of the random road, 0 .. 2^31 - 1 (default: 1)
   --road-time SECONDS  time over which the figures are taken (default: {DEFAULT_DURATION})
@@ -89,6 +130,9 @@ pub fn help() -> String {
 }
 
 fn parse_classes(text: &str) -> Result<Vec<RoadClass>, String> {
+    if text.trim() == "none" {
+        return Ok(Vec::new());
+    }
     let classes: Result<Vec<RoadClass>, String> = text
         .split(',')
         .map(str::trim)
@@ -149,6 +193,26 @@ pub fn parse_flag(options: &mut RoadOptions, flag: &str, value: &str) -> Option<
             }
         }),
         "--seat" => number().map(|v| options.seat = v),
+        "--road-table" => {
+            // A file here is read as the Road FMU will read it, so that a malformed one is refused
+            // now, with its line; a bare name is left to the FMU's resources folder.
+            let path = std::path::Path::new(value);
+            if path.is_file() {
+                match (TableProfile::from_csv_file(path), std::path::absolute(path)) {
+                    (Ok(_), Ok(absolute)) => {
+                        options.table = Some(absolute.to_string_lossy().into_owned());
+                        Ok(())
+                    }
+                    (Err(e), _) => Err(format!("--road-table: {e}")),
+                    (_, Err(e)) => Err(format!("--road-table {value}: {e}")),
+                }
+            } else if path.components().count() > 1 {
+                Err(format!("--road-table: {value}: no such file"))
+            } else {
+                options.table = Some(value.to_string());
+                Ok(())
+            }
+        }
         _ => return None,
     };
     Some(result)
@@ -185,7 +249,7 @@ pub struct RoadFigures {
 /// One road run and what came of it.
 pub struct RoadOutcome {
     pub name: String,
-    pub class: RoadClass,
+    pub road: Road,
     pub step: f64,
     pub wall_seconds: f64,
     /// The run, and its figures unless it diverged.
@@ -272,7 +336,7 @@ pub fn speed(options: &Options) -> f64 {
     options.road.speed.unwrap_or_else(|| plant_parameter(options, "speed"))
 }
 
-fn run_one(options: &Options, controller: Option<&str>, class: RoadClass) -> RoadOutcome {
+fn run_one(options: &Options, controller: Option<&str>, road_kind: &Road) -> RoadOutcome {
     let (step, _) = step_for(options, controller);
     let road = &options.road;
     let started = Instant::now();
@@ -290,17 +354,24 @@ fn run_one(options: &Options, controller: Option<&str>, class: RoadClass) -> Roa
         let end_time = road.warmup + road.duration;
         let record_every = ((options.record / step).round() as usize).max(1);
         let scenario = Scenario { step, coupling: options.coupling, end_time, plant_parameters, record_every };
-        let input = RoadInput {
-            fmu: &road_fmu,
-            parameters: vec![
-                ("profile".into(), f64::from(profile_kind::ISO8608)),
-                ("iso_class".into(), class as usize as f64),
-                ("iso_seed".into(), road.seed as f64),
-                ("speed".into(), v),
-                // The road must not repeat within the run.
-                ("iso_length".into(), (v * end_time).max(1.0)),
-            ],
-            strings: Vec::new(),
+        let input = match road_kind {
+            Road::Iso(class) => RoadInput {
+                fmu: &road_fmu,
+                parameters: vec![
+                    ("profile".into(), f64::from(profile_kind::ISO8608)),
+                    ("iso_class".into(), *class as usize as f64),
+                    ("iso_seed".into(), road.seed as f64),
+                    ("speed".into(), v),
+                    // The road must not repeat within the run.
+                    ("iso_length".into(), (v * end_time).max(1.0)),
+                ],
+                strings: Vec::new(),
+            },
+            Road::Table(file) => RoadInput {
+                fmu: &road_fmu,
+                parameters: vec![("profile".into(), f64::from(profile_kind::TABLE)), ("speed".into(), v)],
+                strings: vec![("table_file".into(), file.clone())],
+            },
         };
         let run = run_loop(&plant, controller_fmu.as_ref(), Some(&input), &scenario, |n| plant_parameter(options, n))?;
         let figures = match run.diverged_at {
@@ -311,7 +382,7 @@ fn run_one(options: &Options, controller: Option<&str>, class: RoadClass) -> Roa
     })();
     RoadOutcome {
         name: controller.unwrap_or("open loop").to_string(),
-        class,
+        road: road_kind.clone(),
         step,
         wall_seconds: started.elapsed().as_secs_f64(),
         result,
@@ -323,7 +394,7 @@ const ROAD_ID: &str = halfcar_fmu::interface::fmus::ROAD.model_identifier;
 /// Every (run, class) of `jobs` x the classes, on `options.jobs` threads; outcomes by class, then
 /// in the order of `jobs`.
 pub fn run_all(options: &Options, jobs: &[Option<String>]) -> (Vec<RoadOutcome>, f64) {
-    let classes = &options.road.classes;
+    let classes = options.road.roads();
     let mut list: Vec<(usize, usize)> = (0..classes.len()).flat_map(|c| (0..jobs.len()).map(move |j| (c, j))).collect();
     // Smallest steps (longest runs) first, so that the threads finish together.
     let steps: Vec<f64> = jobs.iter().map(|j| step_for(options, j.as_deref()).0).collect();
@@ -337,7 +408,7 @@ pub fn run_all(options: &Options, jobs: &[Option<String>]) -> (Vec<RoadOutcome>,
             scope.spawn(|| loop {
                 let i = next.fetch_add(1, Ordering::Relaxed);
                 let Some(&(c, j)) = list.get(i) else { break };
-                let outcome = run_one(options, jobs[j].as_deref(), classes[c]);
+                let outcome = run_one(options, jobs[j].as_deref(), &classes[c]);
                 let done = finished.fetch_add(1, Ordering::Relaxed) + 1;
                 println!("  [{done}/{}] {}", list.len(), progress_line(&outcome));
                 slots.lock().unwrap_or_else(|e| e.into_inner())[c * jobs.len() + j] = Some(outcome);
@@ -349,7 +420,7 @@ pub fn run_all(options: &Options, jobs: &[Option<String>]) -> (Vec<RoadOutcome>,
 }
 
 fn progress_line(outcome: &RoadOutcome) -> String {
-    let what = format!("class {} {}", outcome.class.letter(), outcome.name);
+    let what = format!("{} {}", outcome.road.label(), outcome.name);
     match &outcome.result {
         Ok((run, Some(f))) => format!(
             "{what:<38} h = {:<7} {:>8} steps {:>6.2} s   a_w {:.4} m/s2",
@@ -425,8 +496,19 @@ pub fn cells(outcome: &RoadOutcome) -> Result<Vec<String>, String> {
 }
 
 /// The title of the table of one class.
-pub fn title(options: &Options, class: RoadClass) -> String {
+pub fn title(options: &Options, road: &Road) -> String {
     let v = speed(options);
+    let class = match road {
+        Road::Iso(class) => *class,
+        Road::Table(file) => {
+            return format!(
+                "Measured road {file}, {v:.4} m/s ({:.1} km/h), figures over {} s after {} s",
+                v * 3.6,
+                options.road.duration,
+                options.road.warmup
+            )
+        }
+    };
     format!(
         "ISO 8608 class {} (Gd(n0) = {} x 1e-6 m^3), {:.4} m/s ({:.1} km/h), seed {}, figures over {} s after {} s",
         class.letter(),
@@ -439,15 +521,15 @@ pub fn title(options: &Options, class: RoadClass) -> String {
     )
 }
 
-/// The outcomes of `class`, in run order.
-pub fn of_class(outcomes: &[RoadOutcome], class: RoadClass) -> Vec<&RoadOutcome> {
-    outcomes.iter().filter(|o| o.class == class).collect()
+/// The outcomes on `road`, in run order.
+pub fn of_road<'a>(outcomes: &'a [RoadOutcome], road: &Road) -> Vec<&'a RoadOutcome> {
+    outcomes.iter().filter(|o| &o.road == road).collect()
 }
 
 pub fn text_tables(options: &Options, outcomes: &[RoadOutcome]) -> String {
     let mut out = String::new();
-    for &class in &options.road.classes {
-        let rows: Vec<&RoadOutcome> = of_class(outcomes, class);
+    for road in options.road.roads() {
+        let rows: Vec<&RoadOutcome> = of_road(outcomes, &road);
         let good: Vec<Vec<String>> = rows.iter().filter_map(|o| cells(o).ok()).collect();
         let widths: Vec<usize> = (0..HEADER.len())
             .map(|c| good.iter().map(|r| r[c].chars().count()).chain([HEADER[c].chars().count()]).max().unwrap_or(0))
@@ -468,7 +550,7 @@ pub fn text_tables(options: &Options, outcomes: &[RoadOutcome]) -> String {
                 .collect();
             padded.join("  ")
         };
-        let _ = writeln!(out, "{}", title(options, class));
+        let _ = writeln!(out, "{}", title(options, &road));
         let _ = writeln!(out, "{}", line(&HEADER.map(String::from)));
         let _ = writeln!(out, "{}", "-".repeat(widths.iter().sum::<usize>() + 2 * (widths.len() - 1)));
         for row in &rows {
@@ -498,11 +580,11 @@ pub fn text_tables(options: &Options, outcomes: &[RoadOutcome]) -> String {
 
 pub fn markdown(options: &Options, outcomes: &[RoadOutcome]) -> String {
     let mut out = String::new();
-    for &class in &options.road.classes {
-        let _ = writeln!(out, "**{}**\n", title(options, class));
+    for road in options.road.roads() {
+        let _ = writeln!(out, "**{}**\n", title(options, &road));
         let _ = writeln!(out, "| {} |", HEADER.join(" | "));
         let _ = writeln!(out, "|{}", " --- |".repeat(HEADER.len()));
-        for row in of_class(outcomes, class) {
+        for row in of_road(outcomes, &road) {
             match cells(row) {
                 Ok(c) => {
                     let _ = writeln!(out, "| {} |", c.join(" | "));
@@ -537,7 +619,7 @@ pub fn json(options: &Options, outcomes: &[RoadOutcome], total_seconds: f64) -> 
             out,
             "{}\n    {{\"class\": \"{}\", \"run\": \"{}\", \"file\": \"{}\", \"step\": {}",
             if i == 0 { "" } else { "," },
-            o.class.letter(),
+            o.road.key(),
             o.name,
             file_stem(&o.name),
             number(o.step)
@@ -590,9 +672,12 @@ pub fn scenario(options: &Options, jobs: &[Option<String>]) -> Result<Vec<RoadOu
     if !options.fmu_dir.join(format!("{ROAD_ID}.fmu")).is_file() {
         return Err(format!("{}/{ROAD_ID}.fmu not found: run `cargo build --release`", options.fmu_dir.display()));
     }
-    let classes: Vec<String> = options.road.classes.iter().map(|c| c.letter().to_string()).collect();
+    let classes: Vec<String> = options.road.roads().iter().map(Road::label).collect();
+    if classes.is_empty() {
+        return Err("no road to run: --road-classes none and no --road-table".into());
+    }
     println!(
-        "\nroads: ISO 8608 class {} at {:.1} km/h, {} s ({} s warm-up + {} s of figures), {} runs on {} thread(s):",
+        "\nroads: {} at {:.1} km/h, {} s ({} s warm-up + {} s of figures), {} runs on {} thread(s):",
         classes.join(", "),
         speed(options) * 3.6,
         options.road.warmup + options.road.duration,
@@ -613,7 +698,7 @@ pub fn scenario(options: &Options, jobs: &[Option<String>]) -> Result<Vec<RoadOu
     println!("written to {}/: roads.md, roads.json", options.out.display());
     for outcome in &outcomes {
         if let Err(e) = &outcome.result {
-            eprintln!("halfcar: road class {}: {}: {e}", outcome.class.letter(), outcome.name);
+            eprintln!("halfcar: road {}: {}: {e}", outcome.road.label(), outcome.name);
         }
     }
     Ok(outcomes)
