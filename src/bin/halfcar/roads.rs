@@ -238,8 +238,8 @@ pub struct RoadFigures {
     /// -F_static: a real tyre leaves the road, the linear one pulls on it).
     pub lift_off: [f64; 2],
     /// RMS(F_dyn) over the second half of the window over that of the first half, the larger of
-    /// the two axles: about 1 for a stationary response, sqrt(3) for the variance growing in
-    /// proportion to time (an undamped mode driven by the road).
+    /// the two axles: about 1 for a stationary response, above 1 while it still grows (a lightly
+    /// damped or undamped mode driven by the road, whose variance grows with time).
     pub growth: f64,
     /// Recorded samples the figures use and their interval, s.
     pub samples: usize,
