@@ -142,6 +142,7 @@ fn main() -> Result<(), String> {
                         coupling: Coupling::Interpolate,
                         end_time,
                         plant_parameters: Vec::new(),
+                        controller_parameters: Vec::new(),
                         record_every: 1000,
                     };
                     let started = Instant::now();

@@ -19,6 +19,7 @@
 use crate::design::Controller;
 use crate::fmi2::variables::{Causality, ModelInfo, Values};
 use crate::generated::halfcar::INFO as PLANT;
+use crate::halfcar::parameters::state::COUNT;
 use crate::models::MODELS;
 use crate::state_space::StateSpace;
 use nalgebra::DMatrix;
@@ -31,9 +32,10 @@ fn entry(model_identifier: &str) -> Option<&'static crate::model::ModelEntry> {
     MODELS.iter().find(|m| m.info.model_identifier == model_identifier)
 }
 
-/// The index in the plant's state vector of the HalfCar state output called `name`.
+/// The index in the linear plant's state vector (`crate::halfcar::parameters::state`, the first
+/// states of the FMU's) of the HalfCar state output called `name`.
 fn plant_state(name: &str) -> Option<usize> {
-    PLANT.states.iter().position(|vr| PLANT.variables.get(*vr).is_some_and(|v| v.name == name))
+    PLANT.states.iter().position(|vr| PLANT.variables.get(*vr).is_some_and(|v| v.name == name)).filter(|i| *i < COUNT)
 }
 
 fn name_of(info: &ModelInfo, vr: usize) -> &'static str {
@@ -130,7 +132,7 @@ pub fn controller_of(model_identifier: &str) -> Linear {
         return Err(format!("{model_identifier} is not linear in its states and inputs: no linear model"));
     }
 
-    let mut measurement = DMatrix::zeros(measured.len(), PLANT.states.len());
+    let mut measurement = DMatrix::zeros(measured.len(), COUNT);
     for (row, (_, state)) in measured.iter().enumerate() {
         measurement[(row, *state)] = 1.0;
     }

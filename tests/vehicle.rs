@@ -1,12 +1,12 @@
-//! The physically honest half car (`halfcar_fmu::physical`) against its independent Python
+//! The physically honest half car (`halfcar_fmu::halfcar::physical`) against its independent Python
 //! reference (`tests/reference/vehicle/`), its independence of the step, its identity with the
 //! linear plant when every option is off, and its refusals.
 
 use halfcar_fmu::fmi2::variables::Values;
 use halfcar_fmu::generated::halfcar::{self as vr, VARIABLES};
+use halfcar_fmu::halfcar::physical::{PhysicalHalfCar, Surface, TyreContact, VehicleInputs, VehicleOptions};
 use halfcar_fmu::halfcar::{HalfCarModel, HalfCarParameters, RoadBump};
 use halfcar_fmu::model::Model;
-use halfcar_fmu::physical::{PhysicalHalfCar, Surface, TyreContact, VehicleInputs, VehicleOptions};
 use halfcar_fmu::pwa::{AffineDynamics, Event, Exosystem, Mode, PiecewiseAffine, PwaSettings, PwaStepper};
 use nalgebra::{DMatrix, DVector};
 use serde_json::Value;
@@ -241,8 +241,9 @@ fn with_every_option_off_it_is_the_linear_plant_bit_for_bit() {
     assert!(honest.surfaces().is_empty());
     // steps of several lengths (some straddle the bump's breakpoints) with ramped inputs
     let mut t = 2.9;
-    linear.set_states(&[1e-3, -2e-2, 3e-4, 1e-2, -1e-3, 2e-2, 5e-3, -3e-2]).unwrap();
-    honest.set_states(linear.states()).unwrap();
+    // the FMU's two actuator-lag states stay 0 without the lag
+    linear.set_states(&[1e-3, -2e-2, 3e-4, 1e-2, -1e-3, 2e-2, 5e-3, -3e-2, 0.0, 0.0]).unwrap();
+    honest.set_states(&linear.states()[..8]).unwrap();
     for k in 0..2000 {
         let h = [1e-3, 3.7e-3, 1e-4, 2.5e-2][k % 4];
         let u = [300.0 * (k as f64 * 0.1).sin(), -200.0 + k as f64];
@@ -260,6 +261,7 @@ fn with_every_option_off_it_is_the_linear_plant_bit_for_bit() {
         linear.do_step(t, h, &values).unwrap();
         let inputs = VehicleInputs { time: t, force: u, force_rate: rate, road, road_rate };
         assert!(honest.step(t, h, &inputs).unwrap().is_empty());
+        assert_eq!(linear.states()[8..], [0.0, 0.0]);
         for (i, (a, b)) in linear.states().iter().zip(honest.states()).enumerate() {
             assert_eq!(a.to_bits(), b.to_bits(), "step {k} at t = {t}: state {i} {a} vs {b}");
         }
@@ -343,35 +345,35 @@ fn nonsense_is_refused_with_the_reason() {
     let cases: Vec<(VehicleOptions, &str)> = vec![
         (
             VehicleOptions {
-                front: halfcar_fmu::physical::AxleLimits { clearance_compression: -0.01, ..d.front.clone() },
+                front: halfcar_fmu::halfcar::physical::AxleLimits { clearance_compression: -0.01, ..d.front.clone() },
                 ..d.clone()
             },
             "clearance_compression_front = -0.01 m",
         ),
         (
             VehicleOptions {
-                rear: halfcar_fmu::physical::AxleLimits { clearance_extension: f64::NAN, ..d.rear.clone() },
+                rear: halfcar_fmu::halfcar::physical::AxleLimits { clearance_extension: f64::NAN, ..d.rear.clone() },
                 ..d.clone()
             },
             "clearance_extension_rear = NaN",
         ),
         (
             VehicleOptions {
-                front: halfcar_fmu::physical::AxleLimits { force_limit: 0.0, ..d.front.clone() },
+                front: halfcar_fmu::halfcar::physical::AxleLimits { force_limit: 0.0, ..d.front.clone() },
                 ..d.clone()
             },
             "force_limit_front = 0 N",
         ),
         (
             VehicleOptions {
-                rear: halfcar_fmu::physical::AxleLimits { force_limit: -5.0, ..d.rear.clone() },
+                rear: halfcar_fmu::halfcar::physical::AxleLimits { force_limit: -5.0, ..d.rear.clone() },
                 ..d.clone()
             },
             "force_limit_rear = -5 N",
         ),
         (
             VehicleOptions {
-                rear: halfcar_fmu::physical::AxleLimits { bump_stop_stiffness: -1.0, ..d.rear.clone() },
+                rear: halfcar_fmu::halfcar::physical::AxleLimits { bump_stop_stiffness: -1.0, ..d.rear.clone() },
                 ..d.clone()
             },
             "bump_stop_stiffness_rear = -1 N/m",

@@ -1,7 +1,8 @@
 //! The DecentralizedPID FMU (DESIGNS.md section 4): one PID per diagonal loop, tuned by zero
 //! placement for a crossover.
 
-use super::{closed_loop_report, plant_of, Design, LtiControllerModel};
+use super::limited::ControllerModel;
+use super::{closed_loop_report, plant_of, Design};
 use crate::design::pid::{decentralized, TunedLoop};
 use crate::fmi2::variables::Values;
 use crate::generated::blocks::PidLoops;
@@ -11,7 +12,7 @@ use crate::model::Model;
 static INPUTS: &[usize] = &[vr::X_B, vr::PHI, vr::X_B_REF, vr::PHI_REF];
 
 pub fn new_model() -> Box<dyn Model> {
-    Box::new(LtiControllerModel::new(design, INPUTS, [vr::U1, vr::U2]))
+    Box::new(ControllerModel::new(design, INPUTS, [vr::U1, vr::U2], vr::OUTPUT_LIMITS))
 }
 
 /// The gains and phase margins of both loops (shared with the SequentialPID FMU).

@@ -229,6 +229,13 @@ impl RealAccess {
     }
 }
 
+/// What fmi2NewDiscreteStates reports (fmi2EventInfo).
+pub struct DiscreteStates {
+    pub states_changed: bool,
+    pub nominals_changed: bool,
+    pub next_time_event: Option<f64>,
+}
+
 impl Instance {
     pub fn new(
         entry: &'static ModelEntry,
@@ -709,8 +716,19 @@ impl Instance {
         }
         self.time = current_time + step;
         self.outputs_dirty = true;
+        self.log_step_report();
         self.log_debug("logAll", || format!("stepped to t = {}", self.time));
         Ok(())
+    }
+
+    /// The mode switches of the step just done, under logEvents (built only when it is on).
+    fn log_step_report(&self) {
+        if self.logger.logging_on {
+            let report = self.model.step_report();
+            if !report.is_empty() {
+                self.log_debug("logEvents", || format!("mode switches in the step to t = {}: {report}", self.time));
+            }
+        }
     }
 
     // ----- input and output derivatives (co-simulation) -----
@@ -785,22 +803,6 @@ impl Instance {
         Ok(())
     }
 
-    /// fmi2NewDiscreteStates: the next time event of the model after the current time, and
-    /// whether the nominals of the continuous states changed at this event (FMI 2.0 section 3.2.2:
-    /// nominalsOfContinuousStatesChanged; importers then re-read them and restart their
-    /// integrator). The states themselves never jump, so valuesOfContinuousStatesChanged is false.
-    pub fn new_discrete_states(&mut self) -> (Option<f64>, bool) {
-        let n = self.nominals_in_force.len();
-        self.scratch.resize(n.max(self.scratch.len()), 0.0);
-        self.model.nominals(self.time, &mut self.scratch[..n]);
-        let changed = self.scratch[..n] != self.nominals_in_force[..];
-        self.nominals_in_force.copy_from_slice(&self.scratch[..n]);
-        if changed {
-            self.log_debug("logEvents", || format!("nominals of the continuous states changed at t = {}", self.time));
-        }
-        (self.model.next_time_event(self.time), changed)
-    }
-
     pub fn set_time(&mut self, time: f64) -> Result<(), String> {
         if !time.is_finite() {
             return Err(format!("time {time} is not finite"));
@@ -853,11 +855,49 @@ impl Instance {
         Ok(())
     }
 
-    pub fn get_event_indicators(&self, n: usize) -> Result<(), String> {
-        if n != 0 {
-            return Err(format!("{n} event indicators asked for, {} has none", self.info().model_identifier));
+    /// fmi2GetEventIndicators: `numberOfEventIndicators` values (a sign change is a state event).
+    pub fn get_event_indicators(&mut self, out: &mut [f64]) -> Result<(), String> {
+        let expected = self.info().event_indicators;
+        if out.len() != expected {
+            return Err(format!(
+                "{} event indicators asked for, {} has {expected}",
+                out.len(),
+                self.info().model_identifier
+            ));
         }
-        Ok(())
+        if expected == 0 {
+            return Ok(());
+        }
+        self.build_model()?;
+        self.model.event_indicators(self.time, &self.values, out)
+    }
+
+    /// fmi2NewDiscreteStates: the model's discrete update at the current time (a mode switch of
+    /// the honest vehicle), whether it made the continuous states jump, whether the nominals of
+    /// the continuous states changed at this event (FMI 2.0 section 3.2.2:
+    /// nominalsOfContinuousStatesChanged; importers then re-read them and restart their
+    /// integrator), and the next time event.
+    pub fn new_discrete_states(&mut self) -> Result<DiscreteStates, String> {
+        self.build_model()?;
+        let update = self.model.update_discrete_states(self.time, &self.values)?;
+        if !update.report.is_empty() {
+            self.log_debug("logEvents", || format!("mode switch at t = {}: {}", self.time, update.report));
+        }
+        self.outputs_dirty = true;
+        self.state_values_fresh = false;
+        let n = self.nominals_in_force.len();
+        self.scratch.resize(n.max(self.scratch.len()), 0.0);
+        self.model.nominals(self.time, &mut self.scratch[..n]);
+        let nominals_changed = self.scratch[..n] != self.nominals_in_force[..];
+        self.nominals_in_force.copy_from_slice(&self.scratch[..n]);
+        if nominals_changed {
+            self.log_debug("logEvents", || format!("nominals of the continuous states changed at t = {}", self.time));
+        }
+        Ok(DiscreteStates {
+            states_changed: update.states_changed,
+            nominals_changed,
+            next_time_event: self.model.next_time_event(self.time),
+        })
     }
 
     // ----- FMU state -----
@@ -866,6 +906,7 @@ impl Instance {
         Snapshot {
             values: self.values.clone(),
             states: self.model.states().to_vec(),
+            discrete_state: self.model.discrete_state(),
             model: Some(self.model.clone_box()),
             life: self.life,
             time: self.time,
@@ -915,6 +956,7 @@ impl Instance {
                     model.initialize(&mut values)?;
                 }
                 model.set_states(&snapshot.states)?;
+                model.set_discrete_state(snapshot.discrete_state)?;
                 model
             }
         };

@@ -205,12 +205,6 @@ type GetRealFn = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, 
 type GetIntegerFn =
     unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Integer) -> fmi2Status;
 type SetRealFn = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Real) -> fmi2Status;
-type SetIntegerFn =
-    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer) -> fmi2Status;
-type SetBooleanFn =
-    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Boolean) -> fmi2Status;
-type SetStringFn =
-    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2String) -> fmi2Status;
 /// fmi2SetRealInputDerivatives and fmi2GetRealOutputDerivatives (vr, nvr, order, value).
 type SetDerivativesFn = unsafe extern "C" fn(
     fmi2Component,
@@ -226,6 +220,12 @@ type GetDerivativesFn = unsafe extern "C" fn(
     *const fmi2Integer,
     *mut fmi2Real,
 ) -> fmi2Status;
+type SetIntegerFn =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer) -> fmi2Status;
+type SetBooleanFn =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Boolean) -> fmi2Status;
+type SetStringFn =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2String) -> fmi2Status;
 type InstantiateFn = unsafe extern "C" fn(
     fmi2String,
     fmi2Type,
@@ -252,11 +252,11 @@ struct Functions {
     get_real: GetRealFn,
     get_integer: GetIntegerFn,
     set_real: SetRealFn,
+    set_real_input_derivatives: SetDerivativesFn,
+    get_real_output_derivatives: GetDerivativesFn,
     set_integer: SetIntegerFn,
     set_boolean: SetBooleanFn,
     set_string: SetStringFn,
-    set_real_input_derivatives: SetDerivativesFn,
-    get_real_output_derivatives: GetDerivativesFn,
     do_step: DoStepFn,
 }
 
@@ -333,15 +333,15 @@ impl LoadedFmu {
                 get_real: std::mem::transmute::<*mut c_void, GetRealFn>(symbol("fmi2GetReal")?),
                 get_integer: std::mem::transmute::<*mut c_void, GetIntegerFn>(symbol("fmi2GetInteger")?),
                 set_real: std::mem::transmute::<*mut c_void, SetRealFn>(symbol("fmi2SetReal")?),
-                set_integer: std::mem::transmute::<*mut c_void, SetIntegerFn>(symbol("fmi2SetInteger")?),
-                set_boolean: std::mem::transmute::<*mut c_void, SetBooleanFn>(symbol("fmi2SetBoolean")?),
-                set_string: std::mem::transmute::<*mut c_void, SetStringFn>(symbol("fmi2SetString")?),
                 set_real_input_derivatives: std::mem::transmute::<*mut c_void, SetDerivativesFn>(symbol(
                     "fmi2SetRealInputDerivatives",
                 )?),
                 get_real_output_derivatives: std::mem::transmute::<*mut c_void, GetDerivativesFn>(symbol(
                     "fmi2GetRealOutputDerivatives",
                 )?),
+                set_integer: std::mem::transmute::<*mut c_void, SetIntegerFn>(symbol("fmi2SetInteger")?),
+                set_boolean: std::mem::transmute::<*mut c_void, SetBooleanFn>(symbol("fmi2SetBoolean")?),
+                set_string: std::mem::transmute::<*mut c_void, SetStringFn>(symbol("fmi2SetString")?),
                 do_step: std::mem::transmute::<*mut c_void, DoStepFn>(symbol("fmi2DoStep")?),
             }
         };

@@ -1,5 +1,5 @@
 """The main job's HTML report (`halfcar --report`), rendered by a real browser: Debian's chromium,
-headless, at a 1400 px wide window. The page's own check (a short inline script) writes into
+headless, at a 1400 px wide window, for each vehicle (the paper's and the honest one's page). The page's own check (a short inline script) writes into
 #render-check whether every SVG got a non-empty box and no table is clipped; the DOM chromium
 dumps after loading it must say it passed, hold a row for every run in every table, every plot
 with every loop that has a linear model in its legend, and chromium's console must show no script
@@ -65,13 +65,19 @@ class Page(HTMLParser):
 
 
 @pytest.fixture(scope="module")
-def rendered(tmp_path_factory):
+def written(tmp_path_factory):
+    """The main job with both vehicles (its default): report.html and report_physical.html."""
+    out = tmp_path_factory.mktemp("report")
+    run_binary("--no-plots", "--out", str(out), "--report", str(out / "report.html"), "--road-classes",
+               ",".join(CLASSES), "--road-time", "4", "--road-warmup", "1")
+    return out
+
+
+@pytest.fixture(scope="module", params=["report.html", "report_physical.html"])
+def rendered(written, request):
     chromium = shutil.which("chromium")
     assert chromium, "chromium is not installed: apt-get install chromium (tests/run.sh checks this)"
-    out = tmp_path_factory.mktemp("report")
-    report = out / "report.html"
-    run_binary("--no-plots", "--out", str(out), "--report", str(report), "--road-classes", ",".join(CLASSES),
-               "--road-time", "4", "--road-warmup", "1")
+    report = written / request.param
     text = report.read_text()
     result = subprocess.run(
         [chromium, "--headless", "--no-sandbox", "--disable-gpu", "--window-size=1400,1000", "--enable-logging=stderr",

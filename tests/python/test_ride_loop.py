@@ -146,7 +146,7 @@ def three_fmu_loop(road_params: dict, t_end: float, step: float, record_every: i
 @pytest.fixture(scope="module")
 def main_job(tmp_path_factory):
     out = tmp_path_factory.mktemp("roads")
-    run_binary("--controllers", CONTROLLER, "--no-plots", "--end", "1", "--roads", "--road-classes", f"{CLASS},{DOUBLE}",
+    run_binary("--controllers", CONTROLLER, "--vehicle", "paper", "--no-plots", "--end", "1", "--roads", "--road-classes", f"{CLASS},{DOUBLE}",
                "--road-seed", str(SEED), "--road-time", str(DURATION), "--road-warmup", str(WARMUP), "--out", str(out))
     roads = json.loads((out / "roads.json").read_text())
     responses = json.loads((out / "transmissibility.json").read_text())
@@ -281,7 +281,8 @@ def test_a_loop_that_diverges_on_the_road_has_one_line_and_no_figures(tmp_path):
     """DecentralizedPID is unstable when sampled at 5 ms (test_main_job.py): on the road too its run
     ends where it blows up, the table and the report say so in one line, and no figure is given."""
     report = tmp_path / "sub" / "report.html"
-    result = run_binary("--controllers", "DecentralizedPID", "--no-open-loop", "--step", "5e-3", "--no-plots",
+    result = run_binary("--controllers", "DecentralizedPID", "--vehicle", "paper", "--no-open-loop", "--step", "5e-3",
+                        "--no-plots",
                         "--roads", "--road-classes", "A", "--road-time", "5", "--report", str(report),
                         "--out", str(tmp_path), check=False)
     assert result.returncode == 0 and "panicked" not in result.stderr, result.stderr
@@ -303,7 +304,7 @@ def test_a_measured_road_from_the_road_fmus_resources_is_the_same_file_given_by_
         (tmp_path / "hump.csv").write_bytes(fmu.read("resources/road_profile.csv"))
     rows = []
     for table, out in (("road_profile.csv", tmp_path / "shipped"), (str(tmp_path / "hump.csv"), tmp_path / "given")):
-        run_binary("--controllers", "LQR", "--no-plots", "--end", "1", "--roads", "--road-classes", "none",
+        run_binary("--controllers", "LQR", "--vehicle", "paper", "--no-plots", "--end", "1", "--roads", "--road-classes", "none",
                    "--road-table", table, "--road-time", "3", "--road-warmup", "0", "--out", str(out))
         rows.append(json.loads((out / "roads.json").read_text())["runs"])
     for shipped, given in zip(*rows):

@@ -10,6 +10,7 @@
 
 use super::report::{self, si, Row};
 use super::roads::{self, RoadOutcome};
+use super::vehicle::Vehicle;
 use super::{plant_parameter, Options, Outcome};
 use halfcar_fmu::design::ride::comfort::BANDS;
 use halfcar_fmu::design::ride::metrics::static_loads;
@@ -392,7 +393,7 @@ pub fn frequencies() -> Vec<f64> {
 
 /// `transmissibility.json`: `{"speed", "delay", "frequencies": [Hz], "runs": {name: {output: [|H|]}},
 /// "none": [why a loop has none]}`, every [`RideOutput`] by its name.
-pub fn write_responses(options: &Options, jobs: &[Option<String>]) -> Result<(), String> {
+pub fn write_responses(options: &Options, jobs: &[Option<String>], folder: &Path) -> Result<(), String> {
     let (responses, notes) = responses(options, jobs);
     let list = |values: &mut dyn Iterator<Item = f64>| -> String {
         values.map(|v| if v.is_finite() { format!("{v:?}") } else { "null".into() }).collect::<Vec<_>>().join(", ")
@@ -419,7 +420,7 @@ pub fn write_responses(options: &Options, jobs: &[Option<String>]) -> Result<(),
     let notes: Vec<String> =
         notes.iter().map(|n| format!("\"{}\"", n.replace('\\', "\\\\").replace('"', "\\\""))).collect();
     let _ = write!(out, "\n  }},\n  \"none\": [{}]\n}}\n", notes.join(", "));
-    let path = options.out.join("transmissibility.json");
+    let path = folder.join("transmissibility.json");
     std::fs::write(&path, out).map_err(|e| format!("{}: {e}", path.display()))
 }
 
@@ -470,8 +471,10 @@ fn transmissibility(out: &mut String, options: &Options, jobs: &[Option<String>]
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 pub fn write(
     path: &Path,
+    vehicle: Vehicle,
     options: &Options,
     jobs: &[Option<String>],
     rows: &[Row],
@@ -485,8 +488,9 @@ pub fn write(
     );
     let _ = write!(
         out,
-        "<h1>Active half-car suspension: {} loops on the paper's bump and on ISO 8608 roads</h1>",
-        jobs.len()
+        "<h1>Active half-car suspension: {} loops on the paper's bump and on ISO 8608 roads</h1><p class=\"note\"><b>{}.</b></p>",
+        jobs.len(),
+        escape(vehicle.title())
     );
     let v = plant_parameter(options, "speed");
     let _ = write!(
@@ -636,6 +640,11 @@ pub fn write(
     }
 
     out.push_str("<h2 id=\"transmissibility\">Transmissibility</h2>");
+    if vehicle == Vehicle::Physical {
+        out.push_str(
+            "<p class=\"note\">Of the linear model: the honest vehicle's contact, stops and force limits are not in it.</p>",
+        );
+    }
     transmissibility(&mut out, options, jobs);
     out.push_str("<p id=\"render-check\">render check not run</p>");
     out.push_str(CHECK);

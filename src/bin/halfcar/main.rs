@@ -7,6 +7,7 @@ mod html;
 mod plots;
 mod report;
 mod roads;
+mod vehicle;
 
 use halfcar_fmu::design::analysis::{damping_ratio, nearest_pole};
 use halfcar_fmu::design::linalg::eigenvalues;
@@ -21,6 +22,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
+use vehicle::Vehicle;
 
 /// The command-line help. The step table is read from each FMU's declared DefaultExperiment
 /// (`src/interface/fmus.rs`), the one place a default step is stated.
@@ -65,6 +67,10 @@ OPTIONS:
                        every table, the bump and road traces and the transmissibility of every
                        loop (implies --roads)
   --no-plots           write no PNG
+  --vehicle V          paper: the paper's linear plant; physical: the honest vehicle (unilateral
+                       tyres, bump stops, actuators saturating at their force limits, every
+                       controller limited to the same forces with anti-windup; docs/VEHICLE.md);
+                       both (default): the paper's first, then the honest one
   --fmu-dir DIR        where the packaged FMUs are (default: fmu)
   -h, --help           this text
 
@@ -83,6 +89,8 @@ OUTPUT (in --out):
   <run>.csv                         trace: time, every plant output, u1, u2 (open loop: open_loop.csv)
   <run>.png                         x_b, phi, u1, u2 over time
   overlay.png                       |x_b| and |phi| of every run, log scale
+  physical/                         the same files for the honest vehicle, and <run>_vehicle.png:
+                                    tyre forces against zero, suspension travel against the stops
 
 FIGURES: peaks are of |.| over every communication point; RMS over the run from t = 0 (the
 paper's \"RMSE\": the reference is zero). Required power: peak over time of
@@ -109,6 +117,7 @@ pub struct Options {
     plant_parameters: Vec<(String, f64)>,
     road: roads::RoadOptions,
     report: Option<PathBuf>,
+    vehicles: Vec<Vehicle>,
 }
 
 fn parse(args: &[String]) -> Result<Option<Options>, String> {
@@ -126,6 +135,7 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
         plant_parameters: Vec::new(),
         road: roads::RoadOptions::default(),
         report: None,
+        vehicles: vec![Vehicle::Paper, Vehicle::Physical],
     };
     let mut i = 0;
     while i < args.len() {
@@ -184,6 +194,7 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
                 options.report = Some(value.into());
                 options.road.enabled = true;
             }
+            "--vehicle" => options.vehicles = Vehicle::parse(value)?,
             _ => match roads::parse_flag(&mut options.road, flag, value) {
                 Some(result) => result?,
                 None => return Err(format!("unknown option {flag} (see --help)")),
@@ -281,7 +292,7 @@ pub struct Outcome {
     pub result: Result<Run, String>,
 }
 
-fn run_one(options: &Options, controller: Option<&str>) -> Outcome {
+fn run_one(options: &Options, controller: Option<&str>, vehicle: Vehicle) -> Outcome {
     let (step, step_source) = step_for(options, controller);
     let started = Instant::now();
     let result = (|| {
@@ -294,7 +305,8 @@ fn run_one(options: &Options, controller: Option<&str>) -> Outcome {
             step,
             coupling: options.coupling,
             end_time: options.end,
-            plant_parameters: options.plant_parameters.clone(),
+            plant_parameters: [options.plant_parameters.clone(), vehicle.plant_parameters()].concat(),
+            controller_parameters: vehicle.controller_parameters(|name| plant_parameter(options, name)),
             record_every: ((options.record / step).round() as usize).max(1),
         };
         run_bump(&plant, controller_fmu.as_ref(), &scenario, |name| plant_parameter(options, name))
@@ -310,12 +322,12 @@ fn run_one(options: &Options, controller: Option<&str>) -> Outcome {
 }
 
 /// The trace `<run>.csv` and, with plots, `<run>.png` of one finished run.
-fn write_run_files(options: &Options, outcome: &Outcome, bump_time: f64) -> Result<(), String> {
+fn write_run_files(options: &Options, out: &Path, outcome: &Outcome, bump_time: f64) -> Result<(), String> {
     if let Ok(run) = &outcome.result {
-        write(&options.out.join(format!("{}.csv", report::file_stem(&outcome.name))), &run.trace.to_csv())?;
+        write(&out.join(format!("{}.csv", report::file_stem(&outcome.name))), &run.trace.to_csv())?;
     }
     if options.plots {
-        plots::write_run(outcome, &options.out, bump_time)?;
+        plots::write_run(outcome, out, bump_time)?;
     }
     Ok(())
 }
@@ -324,8 +336,18 @@ fn write(path: &Path, text: &str) -> Result<(), String> {
     std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))
 }
 
+/// Every vehicle asked for, in turn.
 fn run(options: &Options) -> Result<bool, String> {
-    std::fs::create_dir_all(&options.out).map_err(|e| format!("{}: {e}", options.out.display()))?;
+    let mut all_ok = true;
+    for vehicle in &options.vehicles {
+        all_ok &= run_vehicle(options, *vehicle)?;
+    }
+    Ok(all_ok)
+}
+
+fn run_vehicle(options: &Options, vehicle: Vehicle) -> Result<bool, String> {
+    let out = vehicle.out_dir(&options.out);
+    std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
     let plant_path = options.fmu_dir.join("HalfCar.fmu");
     if !plant_path.is_file() {
         return Err(format!("{} not found: run `cargo build --release` (it packages the FMUs)", plant_path.display()));
@@ -352,6 +374,7 @@ fn run(options: &Options) -> Result<bool, String> {
         Coupling::Interpolate => "inputs interpolated (first-order input derivatives)",
         Coupling::Hold => "inputs held over each step (--hold)",
     };
+    println!("{}", vehicle.title());
     println!("{} runs on {} thread(s), {coupling}:", jobs.len(), options.jobs.min(jobs.len()));
 
     // Longest runs first, so that the threads finish together: the controllers of highest order
@@ -378,11 +401,11 @@ fn run(options: &Options) -> Result<bool, String> {
             scope.spawn(|| loop {
                 let i = next.fetch_add(1, Ordering::Relaxed);
                 let Some(&job) = order.get(i) else { break };
-                let outcome = run_one(options, jobs[job].as_deref());
+                let outcome = run_one(options, jobs[job].as_deref(), vehicle);
                 let done = finished.fetch_add(1, Ordering::Relaxed) + 1;
                 println!("  [{done}/{}] {}", jobs.len(), report::progress_line(&outcome));
                 // The run's own files now, while the other runs go on.
-                if let Err(e) = write_run_files(options, &outcome, bump_time) {
+                if let Err(e) = write_run_files(options, &out, &outcome, bump_time) {
                     write_errors.lock().unwrap_or_else(|e| e.into_inner()).push(e);
                 }
                 outcomes.lock().unwrap_or_else(|e| e.into_inner())[job] = Some(outcome);
@@ -400,22 +423,35 @@ fn run(options: &Options) -> Result<bool, String> {
     let rows = report::rows(&outcomes, open_loop_zeta);
     println!("\nall runs in {total:.1} s\n");
     print!("{}", report::text_tables(&rows));
-    write(&options.out.join("table.csv"), &report::csv(&rows))?;
-    write(&options.out.join("table.json"), &report::json(&rows, options, total))?;
-    write(&options.out.join("table.md"), &report::markdown(&rows))?;
+    if vehicle == Vehicle::Physical {
+        print!(
+            "
+{}",
+            vehicle::text_table(&outcomes)
+        );
+    }
+    write(&out.join("table.csv"), &report::csv(&rows))?;
+    write(&out.join("table.json"), &report::json(&rows, options, total))?;
+    write(&out.join("table.md"), &report::markdown(&rows))?;
     if options.plots {
-        plots::write_overlay(&outcomes, &options.out, bump_time)?;
+        plots::write_overlay(&outcomes, &out, bump_time)?;
+        if vehicle == Vehicle::Physical {
+            vehicle::write_plots(&outcomes, &out, bump_time, |name| plant_parameter(options, name))?;
+        }
     }
     println!(
-        "\nwritten to {}/: table.csv, table.json, table.md, one trace <run>.csv{} per run",
-        options.out.display(),
+        "\nwritten to {}/: table.csv, table.json, table.md, one trace <run>.csv{} per run\n",
+        out.display(),
         if options.plots { " and <run>.png, overlay.png" } else { "" }
     );
     // The paper's open-loop remark, when this is the paper's bump and the run saw all of it.
     let paper_bump =
         ["speed", "bump_height", "bump_length"].iter().all(|n| !options.plant_parameters.iter().any(|(m, _)| m == n));
     let open_loop = rows.iter().find(|r| r.controller.is_none() && r.diverged_at.is_none());
-    if let Some(open) = open_loop.filter(|_| paper_bump && options.end >= plant_parameter(options, "bump_time") + 1.0) {
+    let paper_vehicle = vehicle == Vehicle::Paper;
+    if let Some(open) =
+        open_loop.filter(|_| paper_vehicle && paper_bump && options.end >= plant_parameter(options, "bump_time") + 1.0)
+    {
         println!(
             "The paper (Fig. 3) says the uncontrolled body moves \"approximately 7 cm\" over this bump; the model\n\
              it prints gives {:.3} mm, about {:.0} times less (docs/REPRODUCTION.md).",
@@ -425,11 +461,11 @@ fn run(options: &Options) -> Result<bool, String> {
     }
     let mut road_ok = true;
     if options.road.enabled {
-        let road_outcomes = roads::scenario(options, &jobs)?;
+        let road_outcomes = roads::scenario(options, &jobs, vehicle, &out)?;
         road_ok = road_outcomes.iter().all(|o| o.result.is_ok());
-        html::write_responses(options, &jobs)?;
-        if let Some(path) = &options.report {
-            html::write(path, options, &jobs, &rows, &outcomes, &road_outcomes)?;
+        html::write_responses(options, &jobs, &out)?;
+        if let Some(path) = options.report.as_ref().map(|p| vehicle.report_path(p)) {
+            html::write(&path, vehicle, options, &jobs, &rows, &outcomes, &road_outcomes)?;
             println!("report written to {}", path.display());
         }
     }

@@ -18,6 +18,7 @@
 //! plant's output.
 
 use super::report::{file_stem, si};
+use super::vehicle::Vehicle;
 use super::{plant_parameter, step_for, Options};
 use halfcar_fmu::design::ride::comfort;
 use halfcar_fmu::design::ride::iso8608::RoadClass;
@@ -336,7 +337,7 @@ pub fn speed(options: &Options) -> f64 {
     options.road.speed.unwrap_or_else(|| plant_parameter(options, "speed"))
 }
 
-fn run_one(options: &Options, controller: Option<&str>, road_kind: &Road) -> RoadOutcome {
+fn run_one(options: &Options, controller: Option<&str>, road_kind: &Road, vehicle: Vehicle) -> RoadOutcome {
     let (step, _) = step_for(options, controller);
     let road = &options.road;
     let started = Instant::now();
@@ -348,12 +349,24 @@ fn run_one(options: &Options, controller: Option<&str>, road_kind: &Road) -> Roa
             None => None,
         };
         let v = speed(options);
-        let mut plant_parameters = options.plant_parameters.clone();
+        let mut plant_parameters = [options.plant_parameters.clone(), vehicle.plant_parameters()].concat();
         plant_parameters.push(("bump_height".into(), 0.0));
         plant_parameters.push(("speed".into(), v));
         let end_time = road.warmup + road.duration;
         let record_every = ((options.record / step).round() as usize).max(1);
-        let scenario = Scenario { step, coupling: options.coupling, end_time, plant_parameters, record_every };
+        let scenario = Scenario {
+            step,
+            coupling: options.coupling,
+            end_time,
+            plant_parameters,
+            // The force limits go to every controller that has them (UKF_STC's sampled law has none).
+            controller_parameters: vehicle
+                .controller_parameters(|name| plant_parameter(options, name))
+                .into_iter()
+                .filter(|(name, _)| controller_fmu.as_ref().is_some_and(|f| f.description.variables.contains_key(name)))
+                .collect(),
+            record_every,
+        };
         let input = match road_kind {
             Road::Iso(class) => RoadInput {
                 fmu: &road_fmu,
@@ -393,7 +406,7 @@ const ROAD_ID: &str = halfcar_fmu::interface::fmus::ROAD.model_identifier;
 
 /// Every (run, class) of `jobs` x the classes, on `options.jobs` threads; outcomes by class, then
 /// in the order of `jobs`.
-pub fn run_all(options: &Options, jobs: &[Option<String>]) -> (Vec<RoadOutcome>, f64) {
+pub fn run_all(options: &Options, jobs: &[Option<String>], vehicle: Vehicle) -> (Vec<RoadOutcome>, f64) {
     let classes = options.road.roads();
     let mut list: Vec<(usize, usize)> = (0..classes.len()).flat_map(|c| (0..jobs.len()).map(move |j| (c, j))).collect();
     // Smallest steps (longest runs) first, so that the threads finish together.
@@ -408,7 +421,7 @@ pub fn run_all(options: &Options, jobs: &[Option<String>]) -> (Vec<RoadOutcome>,
             scope.spawn(|| loop {
                 let i = next.fetch_add(1, Ordering::Relaxed);
                 let Some(&(c, j)) = list.get(i) else { break };
-                let outcome = run_one(options, jobs[j].as_deref(), &classes[c]);
+                let outcome = run_one(options, jobs[j].as_deref(), &classes[c], vehicle);
                 let done = finished.fetch_add(1, Ordering::Relaxed) + 1;
                 println!("  [{done}/{}] {}", list.len(), progress_line(&outcome));
                 slots.lock().unwrap_or_else(|e| e.into_inner())[c * jobs.len() + j] = Some(outcome);
@@ -666,9 +679,14 @@ pub fn json(options: &Options, outcomes: &[RoadOutcome], total_seconds: f64) -> 
     out
 }
 
-/// Runs the road scenario for `jobs`, prints its tables and writes `roads.md`, `roads.json` to
-/// the output folder; a failed run is printed on one line.
-pub fn scenario(options: &Options, jobs: &[Option<String>]) -> Result<Vec<RoadOutcome>, String> {
+/// Runs the road scenario for `jobs` on `vehicle`, prints its tables and writes `roads.md`,
+/// `roads.json` to `out`; a failed run is printed on one line.
+pub fn scenario(
+    options: &Options,
+    jobs: &[Option<String>],
+    vehicle: Vehicle,
+    out: &std::path::Path,
+) -> Result<Vec<RoadOutcome>, String> {
     if !options.fmu_dir.join(format!("{ROAD_ID}.fmu")).is_file() {
         return Err(format!("{}/{ROAD_ID}.fmu not found: run `cargo build --release`", options.fmu_dir.display()));
     }
@@ -686,16 +704,16 @@ pub fn scenario(options: &Options, jobs: &[Option<String>]) -> Result<Vec<RoadOu
         jobs.len() * classes.len(),
         options.jobs.min(jobs.len() * classes.len())
     );
-    let (outcomes, total) = run_all(options, jobs);
+    let (outcomes, total) = run_all(options, jobs, vehicle);
     println!("\nall road runs in {total:.1} s\n");
     print!("{}", text_tables(options, &outcomes));
     let write = |name: &str, text: &str| {
-        let path = options.out.join(name);
+        let path = out.join(name);
         std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))
     };
     write("roads.md", &markdown(options, &outcomes))?;
     write("roads.json", &json(options, &outcomes, total))?;
-    println!("written to {}/: roads.md, roads.json", options.out.display());
+    println!("written to {}/: roads.md, roads.json", out.display());
     for outcome in &outcomes {
         if let Err(e) = &outcome.result {
             eprintln!("halfcar: road {}: {}: {e}", outcome.road.label(), outcome.name);
