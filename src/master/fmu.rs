@@ -7,7 +7,6 @@ use serde::Deserialize;
 use std::collections::HashMap;
 use std::ffi::{c_void, CStr, CString};
 use std::path::{Path, PathBuf};
-use std::ptr::null;
 
 #[derive(Deserialize)]
 struct ModelDescriptionXml {
@@ -225,6 +224,8 @@ type SetIntegerFn =
     unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer) -> fmi2Status;
 type SetBooleanFn =
     unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Boolean) -> fmi2Status;
+type SetStringFn =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2String) -> fmi2Status;
 type InstantiateFn = unsafe extern "C" fn(
     fmi2String,
     fmi2Type,
@@ -255,6 +256,7 @@ struct Functions {
     get_real_output_derivatives: GetDerivativesFn,
     set_integer: SetIntegerFn,
     set_boolean: SetBooleanFn,
+    set_string: SetStringFn,
     do_step: DoStepFn,
 }
 
@@ -339,6 +341,7 @@ impl LoadedFmu {
                 )?),
                 set_integer: std::mem::transmute::<*mut c_void, SetIntegerFn>(symbol("fmi2SetInteger")?),
                 set_boolean: std::mem::transmute::<*mut c_void, SetBooleanFn>(symbol("fmi2SetBoolean")?),
+                set_string: std::mem::transmute::<*mut c_void, SetStringFn>(symbol("fmi2SetString")?),
                 do_step: std::mem::transmute::<*mut c_void, DoStepFn>(symbol("fmi2DoStep")?),
             }
         };
@@ -356,15 +359,39 @@ impl LoadedFmu {
             stepFinished: None,
             componentEnvironment: std::ptr::null_mut(),
         });
+        // fmuResourceLocation (FMI 2.0 section 2.1.5): a file URI of the unzipped resources folder.
+        let resources = CString::new(file_uri(&self.unzipped.join("resources"))).map_err(|e| e.to_string())?;
         // SAFETY: a valid call of fmi2Instantiate; callbacks outlive the instance (kept in Slave).
         let component = unsafe {
-            (self.functions.instantiate)(name_c.as_ptr(), fmi2CoSimulation, guid.as_ptr(), null(), &*callbacks, 0, 0)
+            (self.functions.instantiate)(
+                name_c.as_ptr(),
+                fmi2CoSimulation,
+                guid.as_ptr(),
+                resources.as_ptr(),
+                &*callbacks,
+                0,
+                0,
+            )
         };
         if component.is_null() {
             return Err(format!("{}: fmi2Instantiate failed", self.description.model_identifier));
         }
         Ok(Slave { fmu: self, component, _callbacks: callbacks, name: name.to_string() })
     }
+}
+
+/// `file://` and the absolute path, every byte but the unreserved ones and '/' percent-encoded
+/// (RFC 3986 section 2).
+fn file_uri(path: &Path) -> String {
+    let mut uri = String::from("file://");
+    for byte in path.to_string_lossy().bytes() {
+        if byte.is_ascii_alphanumeric() || b"-._~/".contains(&byte) {
+            uri.push(byte as char);
+        } else {
+            uri.push_str(&format!("%{byte:02X}"));
+        }
+    }
+    uri
 }
 
 impl Drop for LoadedFmu {
@@ -493,6 +520,16 @@ impl Slave<'_> {
                 description.model_identifier
             )),
         }
+    }
+
+    /// Sets a String parameter (before initialization ends).
+    pub fn set_string(&mut self, name: &str, value: &str) -> Result<(), String> {
+        let reference = self.fmu.description.reference(name)?;
+        let text = CString::new(value).map_err(|_| format!("{name}: the text contains a NUL byte"))?;
+        let pointer = text.as_ptr();
+        // SAFETY: one reference, one NUL-terminated string that outlives the call.
+        let status = unsafe { (self.fmu.functions.set_string)(self.component, &reference, 1, &pointer) };
+        self.check(&format!("setting {name}"), status)
     }
 
     pub fn references(&self, names: &[&str]) -> Result<Vec<fmi2ValueReference>, String> {

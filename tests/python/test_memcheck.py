@@ -12,6 +12,7 @@ import shutil
 import subprocess
 import xml.etree.ElementTree as ET
 import zipfile
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -53,17 +54,38 @@ def arguments(fmu: Path, unpack: Path) -> list[str]:
             str(states), str(int(model_exchange)), str(STEPS)]
 
 
-@pytest.mark.parametrize("fmu", FMUS, ids=[f.stem for f in FMUS])
-def test_a_whole_lifecycle_leaks_nothing_and_touches_no_invalid_memory(fmu, lifecycle, tmp_path):
+def memcheck_command(fmu: Path, lifecycle: Path, unpack: Path) -> list[str]:
     valgrind = shutil.which("valgrind")
-    if valgrind is None:
+    return [valgrind, "--tool=memcheck", "--leak-check=full", "--show-leak-kinds=definite,indirect",
+            "--errors-for-leak-kinds=definite,indirect", "--error-exitcode=99",
+            str(lifecycle), *arguments(fmu, unpack)]
+
+
+@pytest.fixture(scope="module")
+def reports(lifecycle, tmp_path_factory) -> dict:
+    """Every FMU's memcheck run, two at a time (the machine's two cores: most of the time is the
+    H-infinity syntheses under valgrind, one per FMU), the two slowest first: {stem: (exit, stdout,
+    stderr)}."""
+    if shutil.which("valgrind") is None:
+        return {}
+    root = tmp_path_factory.mktemp("memcheck")
+    slow_first = sorted(FMUS, key=lambda f: "Hinf" not in f.stem)
+
+    def run(fmu: Path):
+        p = subprocess.run(memcheck_command(fmu, lifecycle, root / fmu.stem), capture_output=True, text=True,
+                           timeout=900)
+        return fmu.stem, (p.returncode, p.stdout, p.stderr)
+
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        return dict(pool.map(run, slow_first))
+
+
+@pytest.mark.parametrize("fmu", FMUS, ids=[f.stem for f in FMUS])
+def test_a_whole_lifecycle_leaks_nothing_and_touches_no_invalid_memory(fmu, reports):
+    if shutil.which("valgrind") is None:
         pytest.skip("valgrind not found (Debian: apt-get install valgrind)")
-    cmd = [valgrind, "--tool=memcheck", "--leak-check=full", "--show-leak-kinds=definite,indirect",
-           "--errors-for-leak-kinds=definite,indirect", "--error-exitcode=99",
-           str(lifecycle), *arguments(fmu, tmp_path / fmu.stem)]
-    p = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
-    report = p.stderr
-    assert p.returncode == 0, f"exit {p.returncode}\n{p.stdout}\n{report[-6000:]}"
+    returncode, stdout, report = reports[fmu.stem]
+    assert returncode == 0, f"exit {returncode}\n{stdout}\n{report[-6000:]}"
     assert re.search(r"ERROR SUMMARY: 0 errors", report), report[-3000:]
     for kind in ("definitely", "indirectly"):
         lost = re.search(rf"{kind} lost: ([\d,]+) bytes", report)

@@ -3,8 +3,10 @@
 //! the paper's Tables III and IV with the physics beside it, and writes traces, the table (CSV,
 //! JSON, Markdown) and plots.
 
+mod html;
 mod plots;
 mod report;
+mod roads;
 mod vehicle;
 
 use halfcar_fmu::design::analysis::{damping_ratio, nearest_pole};
@@ -34,6 +36,7 @@ fn help() -> String {
         steps.push_str(line.trim_end());
         steps.push('\n');
     }
+    let road_options = roads::help();
     format!(
         "\
 halfcar: co-simulate the HalfCar FMU over the paper's road bump, open loop and in closed loop
@@ -60,6 +63,9 @@ OPTIONS:
   --record SECONDS     sampling interval of the written traces and plots (default: 0.001, or the
                        step if larger; the table uses every communication point)
   --jobs N             runs in parallel (default: the number of CPUs)
+{road_options}  --report FILE        also write one self-contained HTML page (plots inline, no network) with
+                       every table, the bump and road traces and the transmissibility of every
+                       loop (implies --roads)
   --no-plots           write no PNG
   --vehicle V          paper: the paper's linear plant; physical: the honest vehicle (unilateral
                        tyres, bump stops, actuators saturating at their force limits, every
@@ -114,6 +120,8 @@ pub struct Options {
     plant_parameters: Vec<(String, f64)>,
     /// --set: (controller model identifier, parameter, value).
     controller_parameters: Vec<(String, String, f64)>,
+    road: roads::RoadOptions,
+    report: Option<PathBuf>,
     vehicles: Vec<Vehicle>,
 }
 
@@ -131,6 +139,8 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
         jobs: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
         plant_parameters: Vec::new(),
         controller_parameters: Vec::new(),
+        road: roads::RoadOptions::default(),
+        report: None,
         vehicles: vec![Vehicle::Paper, Vehicle::Physical],
     };
     let mut i = 0;
@@ -153,9 +163,14 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
                 i += 1;
                 continue;
             }
+            "--roads" => {
+                options.road.enabled = true;
+                i += 1;
+                continue;
+            }
             _ => {}
         }
-        if !VALUE_OPTIONS.contains(&flag) {
+        if !VALUE_OPTIONS.contains(&flag) && !roads::VALUE_OPTIONS.contains(&flag) {
             return Err(format!("unknown option {flag} (see --help)"));
         }
         let value = args.get(i + 1).ok_or_else(|| format!("{flag} needs a value (see --help)"))?;
@@ -192,8 +207,15 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
                     options.controller_parameters.push((fmu, name, v));
                 }
             }
+            "--report" => {
+                options.report = Some(value.into());
+                options.road.enabled = true;
+            }
             "--vehicle" => options.vehicles = Vehicle::parse(value)?,
-            _ => return Err(format!("unknown option {flag} (see --help)")),
+            _ => match roads::parse_flag(&mut options.road, flag, value) {
+                Some(result) => result?,
+                None => return Err(format!("unknown option {flag} (see --help)")),
+            },
         }
         i += 2;
     }
@@ -221,8 +243,9 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
 }
 
 /// The options that take a value.
-const VALUE_OPTIONS: [&str; 12] = [
+const VALUE_OPTIONS: [&str; 13] = [
     "--fmu-dir",
+    "--report",
     "--set",
     "--out",
     "--step",
@@ -568,13 +591,23 @@ fn run_vehicle(options: &Options, vehicle: Vehicle) -> Result<bool, String> {
             0.07 / open.summary.peak_x_b
         );
     }
+    let mut road_ok = true;
+    if options.road.enabled {
+        let road_outcomes = roads::scenario(options, &jobs, vehicle, &out)?;
+        road_ok = road_outcomes.iter().all(|o| o.result.is_ok());
+        html::write_responses(options, &jobs, &out)?;
+        if let Some(path) = options.report.as_ref().map(|p| vehicle.report_path(p)) {
+            html::write(&path, vehicle, options, &jobs, &rows, &outcomes, &road_outcomes)?;
+            println!("report written to {}", path.display());
+        }
+    }
     let failed: Vec<&Outcome> = outcomes.iter().filter(|o| o.result.is_err()).collect();
     for outcome in &failed {
         if let Err(e) = &outcome.result {
             eprintln!("halfcar: {}: {e}", outcome.name);
         }
     }
-    Ok(failed.is_empty())
+    Ok(failed.is_empty() && road_ok)
 }
 
 fn main() {

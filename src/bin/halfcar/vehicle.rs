@@ -61,6 +61,19 @@ impl Vehicle {
         }
     }
 
+    /// Where its HTML report goes: `path` for the paper's, `<stem>_physical.<ext>` beside it for
+    /// the honest vehicle's.
+    pub fn report_path(self, path: &Path) -> std::path::PathBuf {
+        match self {
+            Vehicle::Paper => path.to_path_buf(),
+            Vehicle::Physical => {
+                let stem = path.file_stem().map_or("report".into(), |s| s.to_string_lossy().into_owned());
+                let extension = path.extension().map_or("html".into(), |e| e.to_string_lossy().into_owned());
+                path.with_file_name(format!("{stem}_physical.{extension}"))
+            }
+        }
+    }
+
     pub fn title(self) -> &'static str {
         match self {
             Vehicle::Paper => "The paper's linear vehicle",
