@@ -43,6 +43,25 @@ fn bad_options_give_one_line_and_a_failing_exit() {
 }
 
 #[test]
+fn every_option_the_help_lists_with_a_value_is_known() {
+    let help = String::from_utf8_lossy(&halfcar(&["--help"]).stdout).into_owned();
+    // "  --step SECONDS   ...": an option and the name of its value (upper case)
+    let valued: Vec<&str> = help
+        .lines()
+        .filter_map(|line| {
+            let mut words = line.split_whitespace();
+            let (flag, value) = (words.next()?, words.next()?);
+            let is_value = value.chars().any(|c| c.is_ascii_uppercase()) && !value.chars().any(|c| c.is_lowercase());
+            (flag.starts_with("--") && is_value).then_some(flag)
+        })
+        .collect();
+    assert!(valued.len() >= 20, "{valued:?}");
+    for flag in valued {
+        assert_one_line_error(&[flag], &format!("{flag} needs a value"));
+    }
+}
+
+#[test]
 fn a_table_that_cannot_mean_what_it_says_is_announced() {
     // The run ends before the bump.
     let output = halfcar(&["--controllers", "none", "--end", "2"]);

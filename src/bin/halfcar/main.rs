@@ -243,8 +243,9 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
 }
 
 /// The options that take a value.
-const VALUE_OPTIONS: [&str; 13] = [
+const VALUE_OPTIONS: [&str; 14] = [
     "--fmu-dir",
+    "--vehicle",
     "--report",
     "--set",
     "--out",
