@@ -218,7 +218,7 @@ def test_help_lists_each_fmus_default_experiment_step():
     (["--step", "-1"], 2, "must be positive"),
     (["--controllers", "NoSuchController", "--end", "0.01"], 1, "not found"),
     (["--fmu-dir", "/nonexistent", "--end", "0.01"], 1, "not found"),
-    (["--speed", "-5", "--end", "0.01", "--controllers", "none", "--no-plots"], 1, "out of range"),
+    (["--speed", "-5", "--end", "0.01", "--controllers", "none", "--no-plots"], 2, "out of range"),
 ])
 def test_bad_arguments_are_reported_cleanly(args, code, message, tmp_path):
     result = run_binary("--out", str(tmp_path), *args, check=False)
