@@ -45,7 +45,7 @@ HELD_STEP = {
     "DecentralizedPID": 2e-6,
     "SequentialPID": 2e-6,
     "CentralizedHinf": 1e-4,
-    "DecentralizedHinf": 2e-6,
+    "DecentralizedHinf": 1e-5,
 }
 
 # The figures of the main job's table that depend on the step (the table.json names; not the time
