@@ -30,7 +30,7 @@ from fmpy.sundials import CVodeSolver
 from conftest import CALLBACKS, controller_reference, read_reference, unique_name
 from cosim import load
 from test_controllers import ALL_CONTROLLERS, compared_signals
-from test_model_exchange import MeInstance, me_tolerance
+from test_model_exchange import ME_TOLERANCE, MeInstance
 
 BUMP_EVENTS = 4   # front on, front off, rear on, rear off
 
@@ -254,7 +254,7 @@ def test_closed_loop_with_cvode_at_rtol_1e8_matches_the_continuous_reference(nam
     for signal in compared_signals(name):
         error = peak_error(time, data[signal], ref["time"][upto], ref[signal][upto])
         print(f"{name} ME closed loop, CVode rtol 1e-8, FMU nominals: {signal} max error {error:.2e} of peak")
-        assert error < me_tolerance(name), (signal, error)
+        assert error < ME_TOLERANCE, (signal, error)
 
 
 class _Input:
