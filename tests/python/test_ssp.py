@@ -87,15 +87,18 @@ def test_package_is_valid_ssp_and_connects_by_name(controller):
     assert {(controller, "u1", PLANT, "u1"), (controller, "u2", PLANT, "u2")} <= got
 
     # The step, which SSP 1.0 has no attribute for, in the annotations libcosim and OMSimulator read:
-    # the controller's DefaultExperiment step (test_libcosim.py runs the package at it).
+    # the controller's held_step, for these importers' held, parallel masters: no larger than its
+    # DefaultExperiment step, which is for an interpolating master (test_libcosim.py runs the package
+    # at it and checks it against the continuous loop).
     with zipfile.ZipFile(path) as z:
         root = ET.fromstring(z.read("SystemStructure.ssd"))
     experiment = root.find("ssd:DefaultExperiment", NS)
     assert (experiment.get("startTime"), experiment.get("stopTime")) == ("0", "10")
-    step = float(ctrl_md.defaultExperiment.stepSize)
     osp = experiment.findall("ssd:Annotations/ssc:Annotation[@type='com.opensimulationplatform']"
                              "/osp:Algorithm/osp:FixedStepAlgorithm", NS)
-    assert [float(a.get("baseStepSize")) for a in osp] == [step]
+    assert len(osp) == 1
+    step = float(osp[0].get("baseStepSize"))
+    assert 0 < step <= float(ctrl_md.defaultExperiment.stepSize)
     oms = root.findall("ssd:System/ssd:Annotations/ssc:Annotation[@type='org.openmodelica']/oms:Annotations"
                        "/oms:SimulationInformation/oms:FixedStepMaster", NS)
     assert [(m.get("description"), float(m.get("stepSize"))) for m in oms] == [("oms-ma", step)]
