@@ -7,6 +7,7 @@ use serde::Deserialize;
 use std::collections::HashMap;
 use std::ffi::{c_void, CStr, CString};
 use std::path::{Path, PathBuf};
+use std::rc::Rc;
 
 #[derive(Deserialize)]
 struct ModelDescriptionXml {
@@ -377,6 +378,26 @@ impl LoadedFmu {
             return Err(format!("{}: fmi2Instantiate failed", self.description.model_identifier));
         }
         Ok(Slave { fmu: self, component, _callbacks: callbacks, name: name.to_string() })
+    }
+}
+
+/// The FMUs one thread has loaded: each unzipped and dlopen-ed at its first use and kept for the
+/// thread's later runs, one instance at a time (an FMU is never shared between threads, so no
+/// importer assumption about thread safety is made).
+#[derive(Default)]
+pub struct FmuCache {
+    loaded: HashMap<PathBuf, Rc<LoadedFmu>>,
+}
+
+impl FmuCache {
+    /// The FMU at `path`, loaded now or at an earlier call.
+    pub fn get(&mut self, path: &Path) -> Result<Rc<LoadedFmu>, String> {
+        if let Some(fmu) = self.loaded.get(path) {
+            return Ok(Rc::clone(fmu));
+        }
+        let fmu = Rc::new(LoadedFmu::load(path)?);
+        self.loaded.insert(path.to_path_buf(), Rc::clone(&fmu));
+        Ok(fmu)
     }
 }
 

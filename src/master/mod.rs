@@ -122,15 +122,16 @@ impl Trace {
         Some(self.rows.iter().map(|r| r[index]).collect())
     }
 
-    /// time, then every signal; values round-trip exactly (shortest representation).
+    /// time, then every signal; values round-trip exactly (the shortest representation, Ryu).
     pub fn to_csv(&self) -> String {
-        use std::fmt::Write as _;
         let mut out = format!("time,{}\n", self.names.join(","));
+        out.reserve(self.time.len() * (self.names.len() + 1) * 12);
+        let mut buffer = ryu::Buffer::new();
         for (t, row) in self.time.iter().zip(&self.rows) {
-            // Writing to a String cannot fail.
-            let _ = write!(out, "{t}");
+            out.push_str(buffer.format(*t));
             for v in row {
-                let _ = write!(out, ",{v:e}");
+                out.push(',');
+                out.push_str(buffer.format(*v));
             }
             out.push('\n');
         }

@@ -60,7 +60,7 @@ SAMPLING_RESIDUE = {"peak_x_b": 1e-6, "rms_x_b": 1e-6, "peak_phi": 1e-6, "rms_ph
 
 def run_binary(out, *args: str) -> dict:
     assert BINARY.is_file(), f"{BINARY} missing: run `cargo build --release` first"
-    subprocess.run([str(BINARY), "--no-open-loop", "--no-plots", "--out", str(out), *args], cwd=REPO, check=True,
+    subprocess.run([str(BINARY), "--no-open-loop", "--no-plots", "--no-roads", "--out", str(out), *args], cwd=REPO, check=True,
                    capture_output=True, text=True, timeout=1200)
     return {r["run"]: r for r in json.loads((out / "table.json").read_text())["runs"]}
 

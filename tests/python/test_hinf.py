@@ -158,7 +158,7 @@ def preset_error(preset: int, reference: str, h: float, tmp_path) -> float:
     """Largest error of x_b, phi, u1, u2 of the main job's run of DecentralizedHinf `preset` at step h against
     the continuous reference, relative to the reference's peak; inf if the run diverged."""
     out = tmp_path / f"preset{preset}_{h:g}"
-    command = [str(BINARY), "--controllers", "DecentralizedHinf", "--vehicle", "paper", "--no-open-loop",
+    command = [str(BINARY), "--controllers", "DecentralizedHinf", "--vehicle", "paper", "--no-open-loop", "--no-roads",
                "--no-plots", "--jobs", "1", "--set", f"DecentralizedHinf.preset={preset}", "--step", repr(h),
                "--out", str(out)]
     run = subprocess.run(command, capture_output=True, text=True)

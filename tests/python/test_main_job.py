@@ -51,7 +51,7 @@ def main_job(tmp_path_factory):
 def held_job(tmp_path_factory):
     out = tmp_path_factory.mktemp("held_job")
     run_binary("--hold", "--controllers", ",".join(HELD), "--bump-time", str(BUMP_TIME), "--end", str(END),
-               "--no-plots", "--out", str(out))
+               "--no-plots", "--no-roads", "--out", str(out))
     return json.loads((out / "table.json").read_text())
 
 
@@ -230,7 +230,7 @@ def test_bad_arguments_are_reported_cleanly(args, code, message, tmp_path):
 def test_a_step_too_large_for_a_loop_is_reported_as_diverged_not_as_a_crash(tmp_path):
     """DecentralizedPID is unstable when sampled at 5 ms: the run ends where it blows up."""
     result = run_binary("--controllers", "DecentralizedPID", "--no-open-loop", "--step", "5e-3", "--end", "10",
-                        "--no-plots", "--out", str(tmp_path), check=False)
+                        "--no-plots", "--no-roads", "--out", str(tmp_path), check=False)
     assert "panicked" not in result.stderr
     row = json.loads((tmp_path / "table.json").read_text())["runs"][0]
     assert row["diverged_at"] is not None and "DIVERGED" in result.stdout

@@ -8,6 +8,7 @@
 //! has a non-empty box and that no table is wider than the page, and writes the outcome into the
 //! element `#render-check` (tests/python/test_report.py reads it from chromium's DOM).
 
+use super::plots::{decimate, tick_text};
 use super::report::{self, si, Row};
 use super::roads::{self, RoadOutcome};
 use super::vehicle::Vehicle;
@@ -58,40 +59,6 @@ struct Plot {
     series: Vec<Series>,
 }
 
-/// The min and max of each of [`BUCKETS`] equal spans of x, in x order.
-fn envelope(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
-    if points.len() <= 2 * BUCKETS {
-        return points.to_vec();
-    }
-    let (x0, x1) = (points[0].0, points[points.len() - 1].0);
-    let width = (x1 - x0) / BUCKETS as f64;
-    let mut out = Vec::with_capacity(2 * BUCKETS + 2);
-    let mut bucket: Vec<(f64, f64)> = Vec::new();
-    let mut index = 0;
-    let flush = |bucket: &mut Vec<(f64, f64)>, out: &mut Vec<(f64, f64)>| {
-        let min = bucket.iter().copied().min_by(|a, b| a.1.total_cmp(&b.1));
-        let max = bucket.iter().copied().max_by(|a, b| a.1.total_cmp(&b.1));
-        if let (Some(a), Some(b)) = (min, max) {
-            if a.0 <= b.0 {
-                out.extend([a, b]);
-            } else {
-                out.extend([b, a]);
-            }
-        }
-        bucket.clear();
-    };
-    for &p in points {
-        let k = (((p.0 - x0) / width) as usize).min(BUCKETS - 1);
-        if k != index {
-            flush(&mut bucket, &mut out);
-            index = k;
-        }
-        bucket.push(p);
-    }
-    flush(&mut bucket, &mut out);
-    out
-}
-
 /// Linear ticks at 1, 2 or 5 x 10^k covering [lo, hi].
 fn linear_ticks(lo: f64, hi: f64) -> Vec<f64> {
     let span = hi - lo;
@@ -114,16 +81,6 @@ fn prefix(peak: f64) -> (f64, &'static str) {
         }
     }
     (1e-12, "p")
-}
-
-fn tick_text(v: f64) -> String {
-    let text = format!("{:.6}", v);
-    let text = text.trim_end_matches('0').trim_end_matches('.');
-    if text == "-0" {
-        "0".into()
-    } else {
-        text.into()
-    }
 }
 
 fn svg(plot: &Plot) -> String {
@@ -204,7 +161,7 @@ fn svg(plot: &Plot) -> String {
             "<line x1=\"{x:.1}\" y1=\"{TOP}\" x2=\"{x:.1}\" y2=\"{}\" stroke=\"#ddd\"/><text x=\"{x:.1}\" y=\"{}\" text-anchor=\"middle\">{}</text>",
             TOP + HEIGHT,
             TOP + HEIGHT + 18.0,
-            tick_text(v)
+            tick_text(v, 6)
         );
     }
     // y ticks and the unit
@@ -230,7 +187,7 @@ fn svg(plot: &Plot) -> String {
                 LEFT + WIDTH,
                 LEFT - 6.0,
                 y + 4.0,
-                tick_text(v)
+                tick_text(v, 6)
             );
         }
         format!("{p}{}", plot.y_unit)
@@ -252,7 +209,7 @@ fn svg(plot: &Plot) -> String {
     for (i, s) in plot.series.iter().enumerate() {
         let mut path = String::new();
         let mut pen = false;
-        for &(x, y) in &envelope(&s.points) {
+        for &(x, y) in &decimate(&s.points, BUCKETS) {
             // Below a log axis of 12 decades: left out, not drawn at the edge.
             if !(finite(x, plot.log_x) && finite(y, plot.log_y) && inside(y)) {
                 pen = false;
@@ -366,19 +323,26 @@ e.textContent=bad.length?'render check failed: '+bad.join(', '):'render check pa
 
 /// The frequency responses of every loop that has a linear model (name, responses at
 /// [`frequencies`]), and one line for each that has none.
-pub fn responses(options: &Options, jobs: &[Option<String>]) -> (Vec<(String, Vec<RideResponse>)>, Vec<String>) {
+pub type Responses = (Vec<(String, Vec<RideResponse>)>, Vec<String>);
+
+/// The frequency response of the loop of `job` (None: the open loop) at [`frequencies`].
+pub fn response(options: &Options, job: Option<&str>) -> Result<Vec<RideResponse>, String> {
     let p = HalfCarParameters::default();
     let delay = wheelbase_delay(&p, roads::speed(options));
-    let frequencies = frequencies();
+    let model = match job {
+        None => RideModel::open_loop(&p),
+        Some(id) => halfcar_fmu::linearize::controller_of(id).and_then(|c| RideModel::closed_loop(&p, &c)),
+    };
+    model.and_then(|m| m.sweep(&frequencies(), delay))
+}
+
+/// [`Responses`] from the result of [`response`] for every job.
+pub fn responses(jobs: &[Option<String>], results: Vec<Result<Vec<RideResponse>, String>>) -> Responses {
     let mut notes = Vec::new();
     let mut responses = Vec::new();
-    for job in jobs {
+    for (job, result) in jobs.iter().zip(results) {
         let name = job.as_deref().unwrap_or("open loop");
-        let model = match job {
-            None => RideModel::open_loop(&p),
-            Some(id) => halfcar_fmu::linearize::controller_of(id).and_then(|c| RideModel::closed_loop(&p, &c)),
-        };
-        match model.and_then(|m| m.sweep(&frequencies, delay)) {
+        match result {
             Ok(r) => responses.push((name.to_string(), r)),
             Err(e) => notes.push(format!("{name}: {e}")),
         }
@@ -393,8 +357,7 @@ pub fn frequencies() -> Vec<f64> {
 
 /// `transmissibility.json`: `{"speed", "delay", "frequencies": [Hz], "runs": {name: {output: [|H|]}},
 /// "none": [why a loop has none]}`, every [`RideOutput`] by its name.
-pub fn write_responses(options: &Options, jobs: &[Option<String>], folder: &Path) -> Result<(), String> {
-    let (responses, notes) = responses(options, jobs);
+pub fn write_responses(options: &Options, (responses, notes): &Responses, folder: &Path) -> Result<(), String> {
     let list = |values: &mut dyn Iterator<Item = f64>| -> String {
         values.map(|v| if v.is_finite() { format!("{v:?}") } else { "null".into() }).collect::<Vec<_>>().join(", ")
     };
@@ -425,11 +388,10 @@ pub fn write_responses(options: &Options, jobs: &[Option<String>], folder: &Path
 }
 
 /// The transmissibility of every loop that has a linear model, per quantity.
-fn transmissibility(out: &mut String, options: &Options, jobs: &[Option<String>]) {
+fn transmissibility(out: &mut String, options: &Options, (responses, notes): &Responses) {
     let p = HalfCarParameters::default();
     let speed = roads::speed(options);
     let delay = wheelbase_delay(&p, speed);
-    let (responses, notes) = responses(options, jobs);
     let quantities = [
         (RideOutput::BodyAcceleration, "|a_b / road|", "(m/s²)/m", "body heave acceleration at the centre of mass"),
         (RideOutput::BodyHeave, "|x_b / road|", "m/m", "body heave"),
@@ -467,7 +429,7 @@ fn transmissibility(out: &mut String, options: &Options, jobs: &[Option<String>]
         );
     }
     for note in notes {
-        let _ = write!(out, "<p class=\"note\">No frequency response for {}</p>", escape(&note));
+        let _ = write!(out, "<p class=\"note\">No frequency response for {}</p>", escape(note));
     }
 }
 
@@ -480,6 +442,7 @@ pub fn write(
     rows: &[Row],
     outcomes: &[Outcome],
     road_outcomes: &[RoadOutcome],
+    responses: &Responses,
 ) -> Result<(), String> {
     let mut out = String::new();
     let _ = write!(
@@ -645,7 +608,7 @@ pub fn write(
             "<p class=\"note\">Of the linear model: the honest vehicle's contact, stops and force limits are not in it.</p>",
         );
     }
-    transmissibility(&mut out, options, jobs);
+    transmissibility(&mut out, options, responses);
     out.push_str("<p id=\"render-check\">render check not run</p>");
     out.push_str(CHECK);
     out.push_str("</body></html>\n");

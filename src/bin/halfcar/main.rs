@@ -11,13 +11,15 @@ mod vehicle;
 
 use halfcar_fmu::design::analysis::{damping_ratio, nearest_pole};
 use halfcar_fmu::design::linalg::eigenvalues;
+use halfcar_fmu::design::ride::response::RideResponse;
 use halfcar_fmu::design::transfer::C64;
 use halfcar_fmu::fmi2::variables::StartValue;
 use halfcar_fmu::generated::halfcar::VARIABLES as PLANT_VARIABLES;
 use halfcar_fmu::halfcar::parameters::HalfCarParameters;
 use halfcar_fmu::interface::fmus::ALL as DECLARED_FMUS;
-use halfcar_fmu::master::fmu::{LoadedFmu, ModelDescription};
+use halfcar_fmu::master::fmu::{FmuCache, ModelDescription};
 use halfcar_fmu::master::{default_step, run_bump, Coupling, Run, Scenario};
+use roads::RoadOutcome;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -41,8 +43,10 @@ fn help() -> String {
         "\
 halfcar: co-simulate the HalfCar FMU over the paper's road bump, open loop and in closed loop
 with every controller FMU in fmu/, loading the .fmu files through their FMI 2.0 C ABI (unzip,
-dlopen, fmi2* calls) like any importing tool. Prints a table like the paper's Tables III/IV and the
-physics beside it; writes traces, the table and plots to the output folder.
+dlopen, fmi2* calls) like any importing tool; then every loop over an ISO 8608 class C road
+(Road.fmu). Prints a table like the paper's Tables III/IV with the paper's own figures and the
+physics beside it, and the ride table of the road; writes traces, the tables and plots to the
+output folder.
 
 USAGE: cargo run --release -- [OPTIONS]
 
@@ -65,7 +69,7 @@ OPTIONS:
   --jobs N             runs in parallel (default: the number of CPUs)
 {road_options}  --report FILE        also write one self-contained HTML page (plots inline, no network) with
                        every table, the bump and road traces and the transmissibility of every
-                       loop (implies --roads)
+                       loop (with the road runs, even after --no-roads)
   --no-plots           write no PNG
   --vehicle V          paper: the paper's linear plant; physical: the honest vehicle (unilateral
                        tyres, bump stops, actuators saturating at their force limits, every
@@ -89,6 +93,8 @@ step, with input derivatives second order.
 
 OUTPUT (in --out):
   table.csv, table.json, table.md   the figures below, one row per run (full precision in CSV/JSON)
+  roads.md, roads.json              the ride figures of every road run (docs/RIDE.md)
+  transmissibility.json             the frequency responses of the linear loops
   <run>.csv                         trace: time, every plant output, u1, u2 (open loop: open_loop.csv)
   <run>.png                         x_b, phi, u1, u2 over time
   overlay.png                       |x_b| and |phi| of every run, log scale
@@ -164,7 +170,12 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
                 continue;
             }
             "--roads" => {
-                options.road.enabled = true;
+                options.road.all();
+                i += 1;
+                continue;
+            }
+            "--no-roads" => {
+                options.road.enabled = false;
                 i += 1;
                 continue;
             }
@@ -219,6 +230,9 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
         }
         i += 2;
     }
+    if options.report.is_some() {
+        options.road.enabled = true;
+    }
     // The plant's own checks (its declared ranges), once here rather than once per run.
     for (name, value) in &options.plant_parameters {
         if let Some(variable) = PLANT_VARIABLES.iter().find(|v| v.name == name) {
@@ -262,7 +276,7 @@ const VALUE_OPTIONS: [&str; 14] = [
 
 /// The most communication steps of one run: the master keeps |x_b| of every step (8 bytes each)
 /// for the settling time, so this bounds its memory (160 MB).
-const MAX_STEPS: f64 = 2e7;
+pub const MAX_STEPS: f64 = 2e7;
 /// The most rows of one run's trace (about 40 Reals each: 320 MB).
 const MAX_RECORDED: f64 = 1e6;
 /// The longest communication step that resolves the bump: a tenth of the time a wheel is on it.
@@ -381,9 +395,14 @@ fn controllers(options: &Options) -> Result<Vec<String>, String> {
 /// The communication step of a run and where it comes from: `--step`, else the DefaultExperiment
 /// of the controller FMU (of the plant for the open loop).
 fn step_for(options: &Options, controller: Option<&str>) -> (f64, &'static str) {
-    if let Some(step) = options.step {
-        return (step, "--step");
+    match options.step {
+        Some(step) => (step, "--step"),
+        None => default_experiment_step(options, controller),
     }
+}
+
+/// The DefaultExperiment step of the controller FMU (of the plant for the open loop).
+fn default_experiment_step(options: &Options, controller: Option<&str>) -> (f64, &'static str) {
     let fmu = options.fmu_dir.join(format!("{}.fmu", controller.unwrap_or("HalfCar")));
     match default_step(&fmu) {
         Ok(step) => (step, "DefaultExperiment"),
@@ -401,13 +420,13 @@ pub struct Outcome {
     pub result: Result<Run, String>,
 }
 
-fn run_one(options: &Options, controller: Option<&str>, vehicle: Vehicle) -> Outcome {
+fn run_one(options: &Options, cache: &mut FmuCache, controller: Option<&str>, vehicle: Vehicle) -> Outcome {
     let (step, step_source) = step_for(options, controller);
     let started = Instant::now();
     let result = (|| {
-        let plant = LoadedFmu::load(&options.fmu_dir.join("HalfCar.fmu"))?;
+        let plant = cache.get(&options.fmu_dir.join("HalfCar.fmu"))?;
         let controller_fmu = match controller {
-            Some(name) => Some(LoadedFmu::load(&options.fmu_dir.join(format!("{name}.fmu")))?),
+            Some(name) => Some(cache.get(&options.fmu_dir.join(format!("{name}.fmu")))?),
             None => None,
         };
         let scenario = Scenario {
@@ -431,7 +450,7 @@ fn run_one(options: &Options, controller: Option<&str>, vehicle: Vehicle) -> Out
                 .collect(),
             record_every: ((options.record / step).round() as usize).max(1),
         };
-        run_bump(&plant, controller_fmu.as_ref(), &scenario, |name| plant_parameter(options, name))
+        run_bump(&plant, controller_fmu.as_deref(), &scenario, |name| plant_parameter(options, name))
     })();
     Outcome {
         name: controller.unwrap_or("open loop").to_string(),
@@ -443,13 +462,21 @@ fn run_one(options: &Options, controller: Option<&str>, vehicle: Vehicle) -> Out
     }
 }
 
-/// The trace `<run>.csv` and, with plots, `<run>.png` of one finished run.
-fn write_run_files(options: &Options, out: &Path, outcome: &Outcome, bump_time: f64) -> Result<(), String> {
+/// The files of one finished bump run: its trace `<run>.csv` and, with plots, `<run>.png` (and on
+/// the honest vehicle `<run>_vehicle.png`).
+fn write_run_files(options: &Options, vehicle: Vehicle, outcome: &Outcome) -> Result<(), String> {
+    let out = vehicle.out_dir(&options.out);
     if let Ok(run) = &outcome.result {
         write(&out.join(format!("{}.csv", report::file_stem(&outcome.name))), &run.trace.to_csv())?;
     }
     if options.plots {
-        plots::write_run(outcome, out, bump_time)?;
+        let bump_time = plant_parameter(options, "bump_time");
+        plots::write_run(outcome, &out, bump_time)?;
+        if vehicle == Vehicle::Physical {
+            vehicle::write_plots(std::slice::from_ref(outcome), &out, bump_time, |name| {
+                plant_parameter(options, name)
+            })?;
+        }
     }
     Ok(())
 }
@@ -458,22 +485,158 @@ fn write(path: &Path, text: &str) -> Result<(), String> {
     std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))
 }
 
-/// Every vehicle asked for, in turn.
-fn run(options: &Options) -> Result<bool, String> {
-    let mut all_ok = true;
-    for vehicle in &options.vehicles {
-        all_ok &= run_vehicle(options, *vehicle)?;
-    }
-    Ok(all_ok)
+/// One task of the job list: the bump run of `job` on `vehicle`, its run over `road`, or the
+/// frequency response of its linear loop (one for every vehicle: the linear model has no honest
+/// vehicle).
+#[derive(Clone, Copy, Debug)]
+enum Task {
+    Bump { vehicle: usize, job: usize },
+    Road { vehicle: usize, job: usize, road: usize },
+    Response { job: usize },
 }
 
-fn run_vehicle(options: &Options, vehicle: Vehicle) -> Result<bool, String> {
-    let out = vehicle.out_dir(&options.out);
-    std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
-    let plant_path = options.fmu_dir.join("HalfCar.fmu");
-    if !plant_path.is_file() {
-        return Err(format!("{} not found: run `cargo build --release` (it packages the FMUs)", plant_path.display()));
+impl Task {
+    fn vehicle(self) -> usize {
+        match self {
+            Task::Bump { vehicle, .. } | Task::Road { vehicle, .. } => vehicle,
+            Task::Response { .. } => 0,
+        }
     }
+    fn job(self) -> usize {
+        match self {
+            Task::Bump { job, .. } | Task::Road { job, .. } | Task::Response { job } => job,
+        }
+    }
+}
+
+/// What a task gave; a bump run, also the error of writing its files.
+enum Done {
+    Bump(Outcome, Result<(), String>),
+    Road(RoadOutcome),
+    Response(Result<Vec<RideResponse>, String>),
+}
+
+/// The cost of one communication step of the honest vehicle over that of the paper's, roughly
+/// (its contact and stop switching; the main job's runs of LQR: 18 against 3.8 µs per step). Only
+/// the order of the runs depends on it.
+const HONEST_STEP_COST: f64 = 5.0;
+
+/// Runs `tasks` on `threads` threads, each with its own [`FmuCache`] (an FMU is loaded once per
+/// thread, never shared between threads), the longest first so that the threads finish together
+/// (Graham's LPT rule): a task's cost is its communication steps, times [`HONEST_STEP_COST`] on the
+/// honest vehicle, plus 100 n^3 for a controller of n states (its design at initialization: the
+/// H-infinity syntheses); a road run's cost is rescaled from the wall time of the same loop's bump
+/// run once that is known, since the steps of one loop cost alike. Results in the order of `tasks`.
+fn run_tasks(options: &Options, jobs: &[Option<String>], roads: &[roads::Road], tasks: &[Task]) -> Vec<Done> {
+    let vehicles = &options.vehicles;
+    let states: Vec<f64> = jobs
+        .iter()
+        .map(|job| {
+            job.as_ref().map_or(0.0, |name| {
+                let fmu = options.fmu_dir.join(format!("{name}.fmu"));
+                ModelDescription::of_fmu(&fmu).map_or(0.0, |d| d.continuous_states as f64)
+            })
+        })
+        .collect();
+    let steps: Vec<f64> = tasks
+        .iter()
+        .map(|task| {
+            let controller = jobs[task.job()].as_deref();
+            match task {
+                Task::Bump { .. } => options.end / step_for(options, controller).0,
+                Task::Road { .. } => options.road.end_time() / roads::step(options, controller).0,
+                // The linearization: a design at the controller's defaults, a few hundred solves.
+                Task::Response { .. } => 1e3,
+            }
+        })
+        .collect();
+    let estimates: Vec<f64> = tasks
+        .iter()
+        .zip(&steps)
+        .map(|(task, steps)| {
+            let factor = if vehicles[task.vehicle()] == Vehicle::Physical { HONEST_STEP_COST } else { 1.0 };
+            steps * factor + 100.0 * states[task.job()].powi(3)
+        })
+        .collect();
+    let bump_of: Vec<Option<usize>> = tasks
+        .iter()
+        .map(|task| {
+            tasks.iter().position(
+                |t| matches!(t, Task::Bump { vehicle, job } if *vehicle == task.vehicle() && *job == task.job()),
+            )
+        })
+        .collect();
+    struct Queue {
+        waiting: Vec<usize>,
+        /// Seconds per step of each (vehicle, job)'s bump run, once it is done.
+        per_step: Vec<Option<f64>>,
+    }
+    let queue = Mutex::new(Queue { waiting: (0..tasks.len()).collect(), per_step: vec![None; tasks.len()] });
+    let finished = AtomicUsize::new(0);
+    let runs = tasks.iter().filter(|t| !matches!(t, Task::Response { .. })).count();
+    let results: Mutex<Vec<Option<Done>>> = Mutex::new((0..tasks.len()).map(|_| None).collect());
+    // Costs in seconds: a road run's from its loop's bump run once measured, the others from
+    // their estimate times the fewest seconds per unit of estimate measured so far.
+    let next = |queue: &mut Queue| -> Option<usize> {
+        let rate = (0..tasks.len())
+            .filter_map(|i| queue.per_step[i].map(|s| s * steps[i] / estimates[i]))
+            .fold(f64::INFINITY, f64::min);
+        let rate = if rate.is_finite() { rate } else { 1.0 };
+        let cost = |i: usize| -> f64 {
+            match (tasks[i], bump_of[i].and_then(|b| queue.per_step[b])) {
+                (Task::Road { .. }, Some(per_step)) => per_step * steps[i],
+                _ => estimates[i] * rate,
+            }
+        };
+        let best =
+            (0..queue.waiting.len()).max_by(|a, b| cost(queue.waiting[*a]).total_cmp(&cost(queue.waiting[*b])))?;
+        Some(queue.waiting.swap_remove(best))
+    };
+    std::thread::scope(|scope| {
+        for _ in 0..options.jobs.min(tasks.len()) {
+            scope.spawn(|| {
+                let mut cache = FmuCache::default();
+                loop {
+                    let Some(i) = next(&mut queue.lock().unwrap_or_else(|e| e.into_inner())) else { break };
+                    let task = tasks[i];
+                    let vehicle = vehicles[task.vehicle()];
+                    let controller = jobs[task.job()].as_deref();
+                    let started = Instant::now();
+                    let (done, line) = match task {
+                        Task::Bump { .. } => {
+                            let outcome = run_one(options, &mut cache, controller, vehicle);
+                            let line = report::progress_line(&outcome);
+                            // The run's own files now, while the other runs go on.
+                            let written = write_run_files(options, vehicle, &outcome);
+                            (Done::Bump(outcome, written), Some(line))
+                        }
+                        Task::Road { road, .. } => {
+                            let outcome = roads::run_one(options, &mut cache, controller, &roads[road], vehicle);
+                            let line = roads::progress_line(&outcome);
+                            (Done::Road(outcome), Some(line))
+                        }
+                        Task::Response { .. } => (Done::Response(html::response(options, controller)), None),
+                    };
+                    if matches!(task, Task::Bump { .. }) {
+                        let seconds = started.elapsed().as_secs_f64();
+                        queue.lock().unwrap_or_else(|e| e.into_inner()).per_step[i] = Some(seconds / steps[i]);
+                    }
+                    if let Some(line) = line {
+                        let count = finished.fetch_add(1, Ordering::Relaxed) + 1;
+                        let which =
+                            if vehicles.len() > 1 && vehicle == Vehicle::Physical { "   (honest vehicle)" } else { "" };
+                        println!("  [{count}/{runs}] {line}{which}");
+                    }
+                    results.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(done);
+                }
+            });
+        }
+    });
+    results.into_inner().unwrap_or_else(|e| e.into_inner()).into_iter().flatten().collect()
+}
+
+/// The open loop and the controllers of this run.
+fn job_list(options: &Options) -> Result<Vec<Option<String>>, String> {
     let mut jobs: Vec<Option<String>> = Vec::new();
     if options.open_loop {
         jobs.push(None);
@@ -484,13 +647,29 @@ fn run_vehicle(options: &Options, vehicle: Vehicle) -> Result<bool, String> {
             return Err(format!("--set {fmu}.{name}: {fmu} is not one of the controllers of this run"));
         }
     }
-    for (fmu, name, value) in &options.controller_parameters {
-        println!("{fmu}: {name} = {value}");
-    }
     if jobs.is_empty() {
         return Err("nothing to run".into());
     }
+    Ok(jobs)
+}
+
+/// Every run of every vehicle asked for (bump and roads) on one pool of threads, then the tables
+/// and files of each vehicle in turn.
+fn run(options: &Options) -> Result<bool, String> {
+    let plant_path = options.fmu_dir.join("HalfCar.fmu");
+    if !plant_path.is_file() {
+        return Err(format!("{} not found: run `cargo build --release` (it packages the FMUs)", plant_path.display()));
+    }
+    let jobs = job_list(options)?;
     let (warnings, undersampled) = check_runs(options, &jobs)?;
+    let road_list = if options.road.enabled { roads::check(options, &jobs)? } else { Vec::new() };
+    for vehicle in &options.vehicles {
+        let out = vehicle.out_dir(&options.out);
+        std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+    }
+    for (fmu, name, value) in &options.controller_parameters {
+        println!("{fmu}: {name} = {value}");
+    }
     for warning in &warnings {
         eprintln!("halfcar: warning: {warning}");
     }
@@ -504,77 +683,88 @@ fn run_vehicle(options: &Options, vehicle: Vehicle) -> Result<bool, String> {
         (plant_parameter(options, "b1") + plant_parameter(options, "b2")) / plant_parameter(options, "speed"),
         options.end
     );
+    if !road_list.is_empty() {
+        println!("{}", roads::summary_line(options, &road_list));
+    }
     let coupling = match options.coupling {
         Coupling::Interpolate => "inputs interpolated (first-order input derivatives)",
         Coupling::Hold => "inputs held over each step (--hold)",
     };
-    println!("{}", vehicle.title());
-    println!("{} runs on {} thread(s), {coupling}:", jobs.len(), options.jobs.min(jobs.len()));
-
-    // Longest runs first, so that the threads finish together: the controllers of highest order
-    // first (their design at initialization takes longest: the H-infinity syntheses), then the
-    // runs of smallest step.
-    let cost = |job: &Option<String>| {
-        let states = job.as_ref().map_or(0, |name| {
-            let fmu = options.fmu_dir.join(format!("{name}.fmu"));
-            ModelDescription::of_fmu(&fmu).map_or(0, |d| d.continuous_states)
-        });
-        (states, step_for(options, job.as_deref()).0)
-    };
-    let costs: Vec<(usize, f64)> = jobs.iter().map(cost).collect();
-    let mut order: Vec<usize> = (0..jobs.len()).collect();
-    order.sort_by(|a, b| costs[*b].0.cmp(&costs[*a].0).then(costs[*a].1.total_cmp(&costs[*b].1)));
-    let started = Instant::now();
-    let next = AtomicUsize::new(0);
-    let finished = AtomicUsize::new(0);
-    let outcomes: Mutex<Vec<Option<Outcome>>> = Mutex::new((0..jobs.len()).map(|_| None).collect());
-    let write_errors: Mutex<Vec<String>> = Mutex::new(Vec::new());
-    let bump_time = plant_parameter(options, "bump_time");
-    std::thread::scope(|scope| {
-        for _ in 0..options.jobs.min(jobs.len()) {
-            scope.spawn(|| loop {
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                let Some(&job) = order.get(i) else { break };
-                let outcome = run_one(options, jobs[job].as_deref(), vehicle);
-                let done = finished.fetch_add(1, Ordering::Relaxed) + 1;
-                println!("  [{done}/{}] {}", jobs.len(), report::progress_line(&outcome));
-                // The run's own files now, while the other runs go on.
-                if let Err(e) = write_run_files(options, &out, &outcome, bump_time) {
-                    write_errors.lock().unwrap_or_else(|e| e.into_inner()).push(e);
-                }
-                outcomes.lock().unwrap_or_else(|e| e.into_inner())[job] = Some(outcome);
-            });
+    let vehicles: Vec<&str> = options.vehicles.iter().map(|v| v.name()).collect();
+    let mut tasks = Vec::new();
+    for vehicle in 0..options.vehicles.len() {
+        tasks.extend((0..jobs.len()).map(|job| Task::Bump { vehicle, job }));
+        for road in 0..road_list.len() {
+            tasks.extend((0..jobs.len()).map(|job| Task::Road { vehicle, job, road }));
         }
-    });
-    if let Some(e) = write_errors.into_inner().unwrap_or_else(|e| e.into_inner()).into_iter().next() {
-        return Err(e);
     }
+    let runs = tasks.len();
+    if options.road.enabled {
+        tasks.extend((0..jobs.len()).map(|job| Task::Response { job }));
+    }
+    println!(
+        "{runs} runs ({} loops x {} vehicle(s): {}; the bump{}) on {} thread(s), {coupling}:",
+        jobs.len(),
+        options.vehicles.len(),
+        vehicles.join(", "),
+        if road_list.is_empty() { String::new() } else { format!(" and {} road(s)", road_list.len()) },
+        options.jobs.min(tasks.len())
+    );
+    let started = Instant::now();
+    let results = run_tasks(options, &jobs, &road_list, &tasks);
     let total = started.elapsed().as_secs_f64();
-    let outcomes: Vec<Outcome> =
-        outcomes.into_inner().unwrap_or_else(|e| e.into_inner()).into_iter().flatten().collect();
+    println!("\nall runs in {total:.1} s");
+    let mut by_vehicle: Vec<(Vec<Outcome>, Vec<RoadOutcome>)> =
+        options.vehicles.iter().map(|_| (Vec::new(), Vec::new())).collect();
+    let mut response_results = Vec::new();
+    for (task, done) in tasks.iter().zip(results) {
+        let (outcomes, road_outcomes) = &mut by_vehicle[task.vehicle()];
+        match done {
+            Done::Bump(o, written) => {
+                written?;
+                outcomes.push(o);
+            }
+            Done::Road(o) => road_outcomes.push(o),
+            Done::Response(r) => response_results.push(r),
+        }
+    }
+    let responses = html::responses(&jobs, response_results);
+    let mut all_ok = true;
+    for (vehicle, (outcomes, road_outcomes)) in options.vehicles.iter().zip(&by_vehicle) {
+        all_ok &= report_vehicle(options, *vehicle, &jobs, outcomes, road_outcomes, &responses, undersampled, total)?;
+    }
+    Ok(all_ok)
+}
 
+/// The tables, files and report of one vehicle's runs.
+#[allow(clippy::too_many_arguments)]
+fn report_vehicle(
+    options: &Options,
+    vehicle: Vehicle,
+    jobs: &[Option<String>],
+    outcomes: &[Outcome],
+    road_outcomes: &[RoadOutcome],
+    responses: &html::Responses,
+    undersampled: bool,
+    total: f64,
+) -> Result<bool, String> {
+    let out = vehicle.out_dir(&options.out);
+    println!("\n{}\n", vehicle.title());
     let open_loop_zeta = open_loop_wheel_hop_damping();
-    let rows = report::rows(&outcomes, open_loop_zeta);
-    println!("\nall runs in {total:.1} s\n");
+    let rows = report::rows(outcomes, open_loop_zeta);
     print!("{}", report::text_tables(&rows));
     if vehicle == Vehicle::Physical {
-        print!(
-            "
-{}",
-            vehicle::text_table(&outcomes)
-        );
+        print!("\n{}", vehicle::text_table(outcomes));
     }
     write(&out.join("table.csv"), &report::csv(&rows))?;
     write(&out.join("table.json"), &report::json(&rows, options, total))?;
     write(&out.join("table.md"), &report::markdown(&rows))?;
+    let bump_time = plant_parameter(options, "bump_time");
     if options.plots {
-        plots::write_overlay(&outcomes, &out, bump_time)?;
-        if vehicle == Vehicle::Physical {
-            vehicle::write_plots(&outcomes, &out, bump_time, |name| plant_parameter(options, name))?;
-        }
+        plots::write_overlay(outcomes, &out, bump_time)?;
     }
     println!(
-        "\nwritten to {}/: table.csv, table.json, table.md, one trace <run>.csv{} per run\n",
+        "\nwritten to {}/: table.csv, table.json, table.md, one trace <run>.csv{} per run",
         out.display(),
         if options.plots { " and <run>.png, overlay.png" } else { "" }
     );
@@ -594,11 +784,12 @@ fn run_vehicle(options: &Options, vehicle: Vehicle) -> Result<bool, String> {
     }
     let mut road_ok = true;
     if options.road.enabled {
-        let road_outcomes = roads::scenario(options, &jobs, vehicle, &out)?;
+        println!();
+        roads::report(options, road_outcomes, &out, total)?;
         road_ok = road_outcomes.iter().all(|o| o.result.is_ok());
-        html::write_responses(options, &jobs, &out)?;
+        html::write_responses(options, responses, &out)?;
         if let Some(path) = options.report.as_ref().map(|p| vehicle.report_path(p)) {
-            html::write(&path, vehicle, options, &jobs, &rows, &outcomes, &road_outcomes)?;
+            html::write(&path, vehicle, options, jobs, &rows, outcomes, road_outcomes, responses)?;
             println!("report written to {}", path.display());
         }
     }

@@ -6,6 +6,7 @@ use super::Outcome;
 use halfcar_fmu::master::Trace;
 use plotters::chart::MeshStyle;
 use plotters::coord::ranged1d::ValueFormatter;
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use std::path::Path;
@@ -51,6 +52,68 @@ const COLORS: [RGBColor; 8] = [
     RGBColor(227, 119, 194),
 ];
 
+/// A root drawing area of `size` pixels.
+pub type Root<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+
+/// Draws a white picture of `size` pixels with `draw` and writes it to `path` as an RGB PNG at
+/// fast compression with the Sub filter (plots are mostly flat colour: a few percent larger than
+/// the adaptive filter at the default level, several times faster).
+pub fn save_png(
+    path: &Path,
+    size: (u32, u32),
+    draw: impl FnOnce(&Root<'_>) -> Result<(), String>,
+) -> Result<(), String> {
+    use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+    use image::ImageEncoder;
+    register_font();
+    let mut pixels = vec![0u8; size.0 as usize * size.1 as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, size).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        draw(&root)?;
+        root.present().map_err(err)?;
+    }
+    let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    PngEncoder::new_with_quality(std::io::BufWriter::new(file), CompressionType::Fast, FilterType::Sub)
+        .write_image(&pixels, size.0, size.1, image::ColorType::Rgb8)
+        .map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// At most two points per pixel column of a plot `columns` wide: the min and the max of each of
+/// `columns` equal spans of x, in x order (what a line through every point would cover).
+pub fn decimate(points: &[(f64, f64)], columns: usize) -> Vec<(f64, f64)> {
+    if points.len() <= 2 * columns || columns == 0 {
+        return points.to_vec();
+    }
+    let (x0, x1) = (points[0].0, points[points.len() - 1].0);
+    let width = (x1 - x0) / columns as f64;
+    let mut out = Vec::with_capacity(2 * columns + 2);
+    let mut span = &points[..0];
+    let mut start = 0;
+    let mut index = 0;
+    let flush = |span: &[(f64, f64)], out: &mut Vec<(f64, f64)>| {
+        let min = span.iter().copied().min_by(|a, b| a.1.total_cmp(&b.1));
+        let max = span.iter().copied().max_by(|a, b| a.1.total_cmp(&b.1));
+        if let (Some(a), Some(b)) = (min, max) {
+            if a.0 <= b.0 {
+                out.extend([a, b]);
+            } else {
+                out.extend([b, a]);
+            }
+        }
+    };
+    for (i, p) in points.iter().enumerate() {
+        let k = (((p.0 - x0) / width) as usize).min(columns - 1);
+        if k != index {
+            flush(span, &mut out);
+            (index, start) = (k, i);
+        }
+        span = &points[start..=i];
+    }
+    flush(span, &mut out);
+    out
+}
+
 /// The plot `<run>.png` of one finished run (none for a failed run).
 pub fn write_run(outcome: &Outcome, out: &Path, bump_time: f64) -> Result<(), String> {
     register_font();
@@ -69,9 +132,9 @@ pub fn write_overlay(outcomes: &[Outcome], out: &Path, bump_time: f64) -> Result
     overlay(&runs, &out.join("overlay.png"), bump_time)
 }
 
-/// A tick label without trailing zeros: 500, -2.5, 0.04.
-fn tick(v: f64) -> String {
-    let text = format!("{:.3}", v);
+/// A tick label of at most `digits` decimals without trailing zeros: 500, -2.5, 0.04.
+pub fn tick_text(v: f64, digits: usize) -> String {
+    let text = format!("{v:.digits$}");
     let text = text.trim_end_matches('0').trim_end_matches('.');
     if text == "-0" {
         "0".into()
@@ -126,18 +189,24 @@ fn panel(
             .y_desc(format!("{label} ({prefix}{unit})"))
             .x_labels(8)
             .y_labels(6)
-            .y_label_formatter(&|v| tick(*v)),
+            .y_label_formatter(&|v| tick_text(*v, 3)),
     )?;
+    let columns = area.dim_in_pixel().0 as usize;
     chart
-        .draw_series(LineSeries::new(points.iter().map(|(t, v)| (*t, v / scale)), color.stroke_width(2)))
+        .draw_series(LineSeries::new(
+            decimate(&points, columns).iter().map(|(t, v)| (*t, v / scale)),
+            color.stroke_width(2),
+        ))
         .map_err(err)?;
     Ok(())
 }
 
 /// x_b, phi, u1, u2 of one run: the whole run on the left, the bump close up on the right.
 fn per_run(name: &str, trace: &Trace, path: &Path, bump_time: f64) -> Result<(), String> {
-    let root = BitMapBackend::new(path, (WIDTH, HEIGHT)).into_drawing_area();
-    root.fill(&WHITE).map_err(err)?;
+    save_png(path, (WIDTH, HEIGHT), |root| per_run_on(root, name, trace, bump_time))
+}
+
+fn per_run_on(root: &Root<'_>, name: &str, trace: &Trace, bump_time: f64) -> Result<(), String> {
     let (title, body) = root.split_vertically(60);
     let end = trace.time.last().copied().unwrap_or(1.0);
     let zoom = ((bump_time - 0.05).max(0.0), (bump_time + 0.6).min(end));
@@ -157,7 +226,7 @@ fn per_run(name: &str, trace: &Trace, path: &Path, bump_time: f64) -> Result<(),
             panel(&areas[2 * row + 1], trace, signal, label, unit, zoom, color)?;
         }
     }
-    root.present().map_err(err)
+    Ok(())
 }
 
 /// The overlay's window: longer than the wheel-hop period (0.13 s), so that the 7.6 Hz ringing of
@@ -184,8 +253,10 @@ fn envelope(time: &[f64], values: &[f64], window: f64, range: (f64, f64)) -> Vec
 
 /// |x_b| and |phi| of every run on a log scale: the orders of magnitude between the designs.
 fn overlay(runs: &[(&str, &Trace)], path: &Path, bump_time: f64) -> Result<(), String> {
-    let root = BitMapBackend::new(path, (WIDTH, HEIGHT)).into_drawing_area();
-    root.fill(&WHITE).map_err(err)?;
+    save_png(path, (WIDTH, HEIGHT), |root| overlay_on(root, runs, bump_time))
+}
+
+fn overlay_on(root: &Root<'_>, runs: &[(&str, &Trace)], bump_time: f64) -> Result<(), String> {
     let (title, body) = root.split_vertically(60);
     title
         .draw_text(
@@ -236,12 +307,14 @@ fn overlay(runs: &[(&str, &Trace)], path: &Path, bump_time: f64) -> Result<(), S
         draw_mesh(
             chart.configure_mesh().y_desc(format!("{label} ({unit})")).y_label_formatter(&|v| format!("{v:.0e}")),
         )?;
+        let columns = area.dim_in_pixel().0 as usize;
         for (i, (_, points)) in series.iter().enumerate() {
             let color = COLORS[i % COLORS.len()];
+            let points = decimate(points, columns);
             chart
                 .draw_series(LineSeries::new(points.iter().map(|(t, v)| (*t, v.max(floor))), color.stroke_width(2)))
                 .map_err(err)?;
         }
     }
-    root.present().map_err(err)
+    Ok(())
 }

@@ -19,7 +19,7 @@
 
 use super::report::{file_stem, si};
 use super::vehicle::Vehicle;
-use super::{plant_parameter, step_for, Options};
+use super::{default_experiment_step, plant_parameter, Options, MAX_STEPS};
 use halfcar_fmu::design::ride::comfort;
 use halfcar_fmu::design::ride::iso8608::RoadClass;
 use halfcar_fmu::design::ride::metrics::{
@@ -29,28 +29,54 @@ use halfcar_fmu::design::ride::road::TableProfile;
 use halfcar_fmu::design::ride::weighting::{rms, weighted_trace, WK};
 use halfcar_fmu::halfcar::parameters::HalfCarParameters;
 use halfcar_fmu::interface::fmus::profile_kind;
-use halfcar_fmu::master::fmu::LoadedFmu;
+use halfcar_fmu::master::fmu::FmuCache;
 use halfcar_fmu::master::{run_loop, RoadInput, Run, Scenario, Trace};
 use std::fmt::Write as _;
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 use std::time::Instant;
 
-/// Simulated time of a road run after the warm-up, s (docs/RIDE.md: the convergence of a_w
-/// with it).
+/// Simulated time of a road run after the warm-up, s: the shortest of 5, 10, 20, 40, 80 s that
+/// keeps a_w of the settling loops within the tolerance of docs/RIDE.md ("How long a run must
+/// be") of a 320 s run.
 pub const DEFAULT_DURATION: f64 = 30.0;
 /// Time before the figures start, s: the loops' response to the road's start has decayed.
 pub const DEFAULT_WARMUP: f64 = 2.0;
 /// Seat position ahead of the centre of mass, m.
 pub const DEFAULT_SEAT: f64 = 0.5;
-/// Classes run by default.
-pub const DEFAULT_CLASSES: &str = "A,B,C,D";
+/// The class every run drives by default.
+pub const DEFAULT_CLASSES: &str = "C";
+/// The classes of `--roads`.
+pub const ALL_CLASSES: &str = "A,B,C,D";
+
+/// The communication step of the road runs of a loop (controller model identifier; `HalfCar`:
+/// the open loop): the largest of the series 1, 2, 5 x 10^k s at which every ride figure of the
+/// class C road at 60 km/h stays within 1 % of its value at a step 4 times smaller
+/// (tests/python/test_road_steps.py; docs/RIDE.md "The road step"). The road is smooth (its
+/// spectrum ends at 2.83 cycles/m, 47 Hz at 60 km/h), so the loops that need their small bump step
+/// for the bump's sharp edges (LQR, the open loop) do not need it here; the high-gain loops do.
+/// A loop not listed runs at its bump step (its DefaultExperiment).
+pub const ROAD_STEPS: [(&str, f64); 11] = [
+    ("HalfCar", 2e-3),
+    ("CentralizedPI", 2e-3),
+    ("DecentralizedPIInverse", 5e-4),
+    ("DecentralizedPIStateFeedback", 5e-4),
+    ("DecentralizedPID", 2e-4),
+    ("SequentialPID", 2e-4),
+    ("CentralizedHinf", 5e-4),
+    ("DecentralizedHinf", 5e-4),
+    ("LQR", 2e-3),
+    ("Skyhook", 2e-3),
+    ("UKF_STC", 1e-3),
+];
 
 /// What `--roads` and its options ask for.
 #[derive(Clone, Debug)]
 pub struct RoadOptions {
     pub enabled: bool,
     pub classes: Vec<RoadClass>,
+    /// `--road-classes` was given (`--roads` then leaves the classes alone).
+    pub classes_given: bool,
+    /// `--road-step`: one step for every road run.
+    pub step: Option<f64>,
     /// A measured profile (Road.fmu's `table_file`): run after the classes.
     pub table: Option<String>,
     /// m/s; None: the plant's speed (its `--speed` or default).
@@ -64,8 +90,10 @@ pub struct RoadOptions {
 impl Default for RoadOptions {
     fn default() -> RoadOptions {
         RoadOptions {
-            enabled: false,
+            enabled: true,
             classes: parse_classes(DEFAULT_CLASSES).unwrap_or_default(),
+            classes_given: false,
+            step: None,
             table: None,
             speed: None,
             seed: 1,
@@ -108,23 +136,68 @@ impl RoadOptions {
     pub fn roads(&self) -> Vec<Road> {
         self.classes.iter().map(|c| Road::Iso(*c)).chain(self.table.clone().map(Road::Table)).collect()
     }
+
+    /// `--roads`: every class of [`ALL_CLASSES`] unless `--road-classes` chose them.
+    pub fn all(&mut self) {
+        self.enabled = true;
+        if !self.classes_given {
+            self.classes = parse_classes(ALL_CLASSES).unwrap_or_default();
+        }
+    }
+
+    /// The simulated time of a road run, s.
+    pub fn end_time(&self) -> f64 {
+        self.warmup + self.duration
+    }
+}
+
+/// The communication step of the road runs of `controller` (None: the open loop) and where it
+/// comes from: `--road-step`, else [`ROAD_STEPS`], else its DefaultExperiment (`--step` is the
+/// bump's).
+pub fn step(options: &Options, controller: Option<&str>) -> (f64, &'static str) {
+    if let Some(step) = options.road.step {
+        return (step, "--road-step");
+    }
+    let id = controller.unwrap_or("HalfCar");
+    match ROAD_STEPS.iter().find(|(name, _)| *name == id) {
+        Some((_, step)) => (*step, "ROAD_STEPS"),
+        None => default_experiment_step(options, controller),
+    }
 }
 
 /// The help lines of the road options.
 pub fn help() -> String {
+    let steps: Vec<String> = ROAD_STEPS.iter().map(|(id, h)| format!("{id} {h:e}")).collect();
+    let mut steps_text = String::new();
+    let mut line = String::from("                      ");
+    for (i, item) in steps.iter().enumerate() {
+        let item = if i + 1 < steps.len() { format!(" {item},") } else { format!(" {item})") };
+        if line.len() + item.len() > 100 {
+            steps_text.push_str(&line);
+            steps_text.push('\n');
+            line = String::from("                      ");
+        }
+        line.push_str(&item);
+    }
+    steps_text.push_str(&line);
     format!(
-        "\
-  --roads              also run every loop over ISO 8608 random roads (Road.fmu -> HalfCar with its
-                       bump height 0 <-> controller) and print ride comfort (ISO 2631-1 Wk), road
-                       holding, working space and forces per road
-  --road-classes A,B   the ISO 8608 classes (A .. H; 'none': only --road-table; default: {DEFAULT_CLASSES})
+        "  --road-classes A,B   the ISO 8608 classes every loop also drives over (Road.fmu -> HalfCar with its bump
+                       height 0 <-> controller), with ride comfort (ISO 2631-1 Wk), road holding,
+                       working space and forces per road (A .. H; 'none': only --road-table;
+                       default: {DEFAULT_CLASSES})
+  --roads              the classes {ALL_CLASSES} (unless --road-classes says otherwise)
+  --no-roads           no road runs: the bump only
   --road-table FILE    also a measured road: a CSV of (distance m, height m) rows (Road.fmu's table_file;
                        a name that is not a file here is looked up in the FMU's resources, which ship
                        road_profile.csv, a road hump at 10 m)
   --road-speed M_PER_S speed on the roads (default: --speed, i.e. 60 km/h)
   --road-seed N        seed of the random road, 0 .. 2^31 - 1 (default: 1)
   --road-time SECONDS  time over which the figures are taken (default: {DEFAULT_DURATION})
-  --road-warmup SECONDS time before it, left out of the figures (default: {DEFAULT_WARMUP})
+  --road-warmup SECONDS
+                       time before it, left out of the figures (default: {DEFAULT_WARMUP})
+  --road-step SECONDS  one communication step for every road run (default, per loop: the largest step
+                       keeping the ride figures within 1 % of a 4 times smaller one; --step is the bump's:
+{steps_text}
   --seat M             seat position ahead of the centre of mass for a_w at the seat (default: {DEFAULT_SEAT})
 "
     )
@@ -155,8 +228,16 @@ fn parse_classes(text: &str) -> Result<Vec<RoadClass>, String> {
 }
 
 /// The road options that take a value (those of [`parse_flag`]).
-pub const VALUE_OPTIONS: [&str; 7] =
-    ["--road-classes", "--road-speed", "--road-seed", "--road-time", "--road-warmup", "--road-table", "--seat"];
+pub const VALUE_OPTIONS: [&str; 8] = [
+    "--road-classes",
+    "--road-speed",
+    "--road-seed",
+    "--road-time",
+    "--road-warmup",
+    "--road-table",
+    "--road-step",
+    "--seat",
+];
 
 /// Parses the road option `flag` with `value`; None if `flag` is not one of them.
 pub fn parse_flag(options: &mut RoadOptions, flag: &str, value: &str) -> Option<Result<(), String>> {
@@ -165,7 +246,18 @@ pub fn parse_flag(options: &mut RoadOptions, flag: &str, value: &str) -> Option<
         _ => Err(format!("{flag}: '{value}' is not a number")),
     };
     let result = match flag {
-        "--road-classes" => parse_classes(value).map(|c| options.classes = c),
+        "--road-classes" => parse_classes(value).map(|c| {
+            options.classes = c;
+            options.classes_given = true;
+        }),
+        "--road-step" => number().and_then(|v| {
+            if v > 0.0 {
+                options.step = Some(v);
+                Ok(())
+            } else {
+                Err(format!("--road-step {v} must be positive"))
+            }
+        }),
         "--road-speed" => number().and_then(|v| {
             if v > 0.0 {
                 options.speed = Some(v);
@@ -341,22 +433,29 @@ pub fn speed(options: &Options) -> f64 {
     options.road.speed.unwrap_or_else(|| plant_parameter(options, "speed"))
 }
 
-fn run_one(options: &Options, controller: Option<&str>, road_kind: &Road, vehicle: Vehicle) -> RoadOutcome {
-    let (step, _) = step_for(options, controller);
+/// The run of `controller` (None: the open loop) over `road_kind` on `vehicle`.
+pub fn run_one(
+    options: &Options,
+    cache: &mut FmuCache,
+    controller: Option<&str>,
+    road_kind: &Road,
+    vehicle: Vehicle,
+) -> RoadOutcome {
+    let (step, _) = step(options, controller);
     let road = &options.road;
     let started = Instant::now();
     let result = (|| {
-        let plant = LoadedFmu::load(&options.fmu_dir.join("HalfCar.fmu"))?;
-        let road_fmu = LoadedFmu::load(&options.fmu_dir.join(format!("{}.fmu", ROAD_ID)))?;
+        let plant = cache.get(&options.fmu_dir.join("HalfCar.fmu"))?;
+        let road_fmu = cache.get(&options.fmu_dir.join(format!("{ROAD_ID}.fmu")))?;
         let controller_fmu = match controller {
-            Some(name) => Some(LoadedFmu::load(&options.fmu_dir.join(format!("{name}.fmu")))?),
+            Some(name) => Some(cache.get(&options.fmu_dir.join(format!("{name}.fmu")))?),
             None => None,
         };
         let v = speed(options);
         let mut plant_parameters = [options.plant_parameters.clone(), vehicle.plant_parameters()].concat();
         plant_parameters.push(("bump_height".into(), 0.0));
         plant_parameters.push(("speed".into(), v));
-        let end_time = road.warmup + road.duration;
+        let end_time = road.end_time();
         let record_every = ((options.record / step).round() as usize).max(1);
         let scenario = Scenario {
             step,
@@ -390,7 +489,8 @@ fn run_one(options: &Options, controller: Option<&str>, road_kind: &Road, vehicl
                 strings: vec![("table_file".into(), file.clone())],
             },
         };
-        let run = run_loop(&plant, controller_fmu.as_ref(), Some(&input), &scenario, |n| plant_parameter(options, n))?;
+        let run =
+            run_loop(&plant, controller_fmu.as_deref(), Some(&input), &scenario, |n| plant_parameter(options, n))?;
         let figures = match run.diverged_at {
             Some(_) => None,
             None => Some(figures(&run.trace, road.warmup, road.seat, &HalfCarParameters::default())?),
@@ -408,35 +508,8 @@ fn run_one(options: &Options, controller: Option<&str>, road_kind: &Road, vehicl
 
 const ROAD_ID: &str = halfcar_fmu::interface::fmus::ROAD.model_identifier;
 
-/// Every (run, class) of `jobs` x the classes, on `options.jobs` threads; outcomes by class, then
-/// in the order of `jobs`.
-pub fn run_all(options: &Options, jobs: &[Option<String>], vehicle: Vehicle) -> (Vec<RoadOutcome>, f64) {
-    let classes = options.road.roads();
-    let mut list: Vec<(usize, usize)> = (0..classes.len()).flat_map(|c| (0..jobs.len()).map(move |j| (c, j))).collect();
-    // Smallest steps (longest runs) first, so that the threads finish together.
-    let steps: Vec<f64> = jobs.iter().map(|j| step_for(options, j.as_deref()).0).collect();
-    list.sort_by(|a, b| steps[a.1].total_cmp(&steps[b.1]).then(a.cmp(b)));
-    let started = Instant::now();
-    let next = AtomicUsize::new(0);
-    let finished = AtomicUsize::new(0);
-    let slots: Mutex<Vec<Option<RoadOutcome>>> = Mutex::new((0..list.len()).map(|_| None).collect());
-    std::thread::scope(|scope| {
-        for _ in 0..options.jobs.min(list.len()) {
-            scope.spawn(|| loop {
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                let Some(&(c, j)) = list.get(i) else { break };
-                let outcome = run_one(options, jobs[j].as_deref(), &classes[c], vehicle);
-                let done = finished.fetch_add(1, Ordering::Relaxed) + 1;
-                println!("  [{done}/{}] {}", list.len(), progress_line(&outcome));
-                slots.lock().unwrap_or_else(|e| e.into_inner())[c * jobs.len() + j] = Some(outcome);
-            });
-        }
-    });
-    let outcomes = slots.into_inner().unwrap_or_else(|e| e.into_inner()).into_iter().flatten().collect();
-    (outcomes, started.elapsed().as_secs_f64())
-}
-
-fn progress_line(outcome: &RoadOutcome) -> String {
+/// The line printed when a road run ends.
+pub fn progress_line(outcome: &RoadOutcome) -> String {
     let what = format!("{} {}", outcome.road.label(), outcome.name);
     match &outcome.result {
         Ok((run, Some(f))) => format!(
@@ -683,45 +756,58 @@ pub fn json(options: &Options, outcomes: &[RoadOutcome], total_seconds: f64) -> 
     out
 }
 
-/// Runs the road scenario for `jobs` on `vehicle`, prints its tables and writes `roads.md`,
-/// `roads.json` to `out`; a failed run is printed on one line.
-pub fn scenario(
-    options: &Options,
-    jobs: &[Option<String>],
-    vehicle: Vehicle,
-    out: &std::path::Path,
-) -> Result<Vec<RoadOutcome>, String> {
+/// The roads to run, after checking that they can be: Road.fmu is there, there is a road, and no
+/// run needs more communication steps than the master keeps in memory.
+pub fn check(options: &Options, jobs: &[Option<String>]) -> Result<Vec<Road>, String> {
     if !options.fmu_dir.join(format!("{ROAD_ID}.fmu")).is_file() {
         return Err(format!("{}/{ROAD_ID}.fmu not found: run `cargo build --release`", options.fmu_dir.display()));
     }
-    let classes: Vec<String> = options.road.roads().iter().map(Road::label).collect();
-    if classes.is_empty() {
+    let roads = options.road.roads();
+    if roads.is_empty() {
         return Err("no road to run: --road-classes none and no --road-table".into());
     }
-    println!(
-        "\nroads: {} at {:.1} km/h, {} s ({} s warm-up + {} s of figures), {} runs on {} thread(s):",
-        classes.join(", "),
+    let end = options.road.end_time();
+    for job in jobs {
+        let (h, source) = step(options, job.as_deref());
+        if end / h > MAX_STEPS {
+            return Err(format!(
+                "a road run of {end} s at a step of {h} s ({source}) is {:.3e} communication steps: at most {MAX_STEPS:e} (memory)",
+                end / h
+            ));
+        }
+    }
+    Ok(roads)
+}
+
+/// The line that announces the road runs.
+pub fn summary_line(options: &Options, roads: &[Road]) -> String {
+    let labels: Vec<String> = roads.iter().map(Road::label).collect();
+    format!(
+        "roads: {} at {:.1} km/h, seed {}, {} s each ({} s warm-up + {} s of figures)",
+        labels.join(", "),
         speed(options) * 3.6,
-        options.road.warmup + options.road.duration,
+        options.road.seed,
+        options.road.end_time(),
         options.road.warmup,
-        options.road.duration,
-        jobs.len() * classes.len(),
-        options.jobs.min(jobs.len() * classes.len())
-    );
-    let (outcomes, total) = run_all(options, jobs, vehicle);
-    println!("\nall road runs in {total:.1} s\n");
-    print!("{}", text_tables(options, &outcomes));
+        options.road.duration
+    )
+}
+
+/// Prints the road tables of one vehicle's runs and writes `roads.md`, `roads.json` to `out`; a
+/// failed run is printed on one line.
+pub fn report(options: &Options, outcomes: &[RoadOutcome], out: &std::path::Path, total: f64) -> Result<(), String> {
+    print!("{}", text_tables(options, outcomes));
     let write = |name: &str, text: &str| {
         let path = out.join(name);
         std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))
     };
-    write("roads.md", &markdown(options, &outcomes))?;
-    write("roads.json", &json(options, &outcomes, total))?;
+    write("roads.md", &markdown(options, outcomes))?;
+    write("roads.json", &json(options, outcomes, total))?;
     println!("written to {}/: roads.md, roads.json", out.display());
-    for outcome in &outcomes {
+    for outcome in outcomes {
         if let Err(e) = &outcome.result {
             eprintln!("halfcar: road {}: {}: {e}", outcome.road.label(), outcome.name);
         }
     }
-    Ok(outcomes)
+    Ok(())
 }

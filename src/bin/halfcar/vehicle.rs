@@ -3,6 +3,7 @@
 //! every controller limited to the same forces with its anti-windup), as the parameters the
 //! master hands to the FMUs; the table of what the honest vehicle did; its plots.
 
+use super::plots::{decimate, save_png, Root};
 use super::report::{file_stem, si};
 use super::Outcome;
 use halfcar_fmu::master::Trace;
@@ -71,6 +72,14 @@ impl Vehicle {
                 let extension = path.extension().map_or("html".into(), |e| e.to_string_lossy().into_owned());
                 path.with_file_name(format!("{stem}_physical.{extension}"))
             }
+        }
+    }
+
+    /// `paper` or `physical`, as `--vehicle` names it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Vehicle::Paper => "paper",
+            Vehicle::Physical => "physical",
         }
     }
 
@@ -152,8 +161,16 @@ fn err(e: impl std::fmt::Display) -> String {
 /// The tyre forces against zero and the suspension travel against its clearances, front and
 /// rear, over the bump: where a tyre leaves the road and where a stop is hit.
 fn plot(name: &str, trace: &Trace, path: &Path, window: (f64, f64), clearances: [[f64; 2]; 2]) -> Result<(), String> {
-    let root = BitMapBackend::new(path, (1800, 1100)).into_drawing_area();
-    root.fill(&WHITE).map_err(err)?;
+    save_png(path, (1800, 1100), |root| plot_on(root, name, trace, window, clearances))
+}
+
+fn plot_on(
+    root: &Root<'_>,
+    name: &str,
+    trace: &Trace,
+    window: (f64, f64),
+    clearances: [[f64; 2]; 2],
+) -> Result<(), String> {
     let (title, body) = root.split_vertically(60);
     title
         .draw_text(
@@ -228,10 +245,11 @@ fn plot(name: &str, trace: &Trace, path: &Path, window: (f64, f64), clearances: 
                         .map_err(err)?;
                 }
             }
+            let points = decimate(&points, area.dim_in_pixel().0 as usize);
             chart.draw_series(LineSeries::new(points, colors[axle].stroke_width(2))).map_err(err)?;
         }
     }
-    root.present().map_err(err)
+    Ok(())
 }
 
 /// `<run>_vehicle.png` of every run in `out`, over the bump (from 0.05 s before the front wheel
