@@ -7,6 +7,7 @@ error. tests/run.sh checks that chromium is installed before anything runs."""
 
 from __future__ import annotations
 
+import json
 import re
 import shutil
 import subprocess
@@ -37,11 +38,22 @@ class Page(HTMLParser):
         self.in_check = False
         self.check_text = ""
         self.scripts_with_src = 0
+        # (run, [cell texts]) of every row with a run, in page order.
+        self.row_cells: list[tuple[str, list[str]]] = []
+        self.headers: list[list[str]] = []
 
     def handle_starttag(self, tag, attrs):
         attrs = dict(attrs)
         if tag == "tr" and "data-run" in attrs:
             self.rows.append(attrs["data-run"])
+            self.row_cells.append((attrs["data-run"], []))
+        if tag == "thead":
+            self.headers.append([])
+        if tag in ("td", "th") and "tr" in self.stack:
+            if "thead" in self.stack and self.headers:
+                self.headers[-1].append("")
+            elif "tbody" in self.stack and self.row_cells:
+                self.row_cells[-1][1].append("")
         if tag == "svg":
             self.svgs.append({"texts": [], "title": None})
         if tag == "script" and "src" in attrs:
@@ -58,6 +70,11 @@ class Page(HTMLParser):
             self.in_check = False
 
     def handle_data(self, data):
+        if self.stack and self.stack[-1] in ("td", "th", "br") and "tr" in self.stack:
+            if "thead" in self.stack and self.headers and self.headers[-1]:
+                self.headers[-1][-1] += data
+            elif "tbody" in self.stack and self.row_cells and self.row_cells[-1][1]:
+                self.row_cells[-1][1][-1] += " " + data
         if self.in_check:
             self.check_text += data
         if self.svgs and "svg" in self.stack and self.stack[-1] in ("text", "title"):
@@ -131,3 +148,44 @@ def test_every_plot_has_its_data_and_every_loop_in_its_legend(rendered):
             assert set(runs) <= legend, (title, set(runs) - legend)
     for name in NO_LINEAR_MODEL:
         assert f"No frequency response for {name}" in text
+
+
+# The paper's own figures (its text and Table IV; docs/REPRODUCTION.md): Fig. 3's open-loop peak
+# displacement, m, and Table IV's RMSE of x_b (m) and phi (rad), units assumed.
+PAPER_PEAK_X_B = {"open loop": 0.07}
+PAPER_TABLE_IV = {"DecentralizedHinf": (8.4467e-11, 2.498e-11), "UKF_STC": (28.701e-11, 77.269e-11)}
+
+
+def numbers(text: str) -> list[float]:
+    return [float(x) for x in re.findall(r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?", text)]
+
+
+def test_the_bump_table_shows_the_papers_claims_beside_ours(rendered, written, request):
+    """The first table (the bump, like Tables III/IV) has the paper's claim for every run it speaks
+    of, its Table IV numbers as printed, and our figure over the paper's computed from table.json."""
+    _, page, _ = rendered
+    header = page.headers[0]
+    paper_columns = [i for i, h in enumerate(header) if h.startswith("the paper")]
+    ratio = header.index("ours / the paper")
+    assert len(paper_columns) == 3, header
+    folder = written / "physical" if request.node.callspec.params["rendered"] == "report_physical.html" else written
+    table = {r["run"]: r for r in json.loads((folder / "table.json").read_text())["runs"]}
+    first = page.row_cells[:len(table)]
+    assert [run for run, _ in first] == list(table)
+    for run, cells in first:
+        assert len(cells) == len(header), (run, cells)
+        claim = " ".join(cells[i] for i in paper_columns)
+        if run in ("LQR", "Skyhook"):
+            assert "not in the paper" in claim
+            continue
+        assert claim.strip(), run
+        if run in PAPER_PEAK_X_B:
+            assert "7 cm" in claim
+            (value,) = [v for v in numbers(cells[ratio])]
+            assert value == pytest.approx(table[run]["peak_x_b"] / PAPER_PEAK_X_B[run], rel=1e-3)
+        if run in PAPER_TABLE_IV:
+            x_b, phi = PAPER_TABLE_IV[run]
+            printed = numbers(cells[header.index("the paper: Table IV RMS x_b / phi (units assumed)")])
+            assert printed == [x_b, phi], (run, printed)
+            ours = numbers(cells[ratio])
+            assert ours == pytest.approx([table[run]["rms_x_b"] / x_b, table[run]["rms_phi"] / phi], rel=1e-3)

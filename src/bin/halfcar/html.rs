@@ -8,6 +8,7 @@
 //! has a non-empty box and that no table is wider than the page, and writes the outcome into the
 //! element `#render-check` (tests/python/test_report.py reads it from chromium's DOM).
 
+use super::paper;
 use super::plots::{decimate, tick_text};
 use super::report::{self, si, Row};
 use super::roads::{self, RoadOutcome};
@@ -289,6 +290,36 @@ fn table(out: &mut String, header: &[&str], rows: &[Result<Vec<String>, String>]
     out.push_str("</tbody></table></div>");
 }
 
+/// The columns of the paper's claims in the bump table.
+const PAPER_HEADER: [&str; 4] = [
+    "the paper: peak |x_b|",
+    "the paper: Table IV RMS x_b / phi (units assumed)",
+    "ours / the paper",
+    "the paper: order, effort",
+];
+
+/// The paper's claims for one row ([`paper::CLAIMS`]) and our figures over its numbers.
+fn paper_cells(row: &Row) -> [String; 4] {
+    let Some(claim) = paper::claim(&row.name) else {
+        return ["not in the paper (a baseline of this project)".into(), String::new(), String::new(), String::new()];
+    };
+    let s = &row.summary;
+    let mut ratios = Vec::new();
+    if let Some(peak) = claim.peak_x_b {
+        ratios.push(format!("peak x_b {:.4}", s.peak_x_b / peak));
+    }
+    if let Some((x_b, phi)) = claim.rms {
+        ratios.push(format!("RMS x_b {:.3e}", s.rms_x_b / x_b));
+        ratios.push(format!("RMS phi {:.3e}", s.rms_phi / phi));
+    }
+    [
+        claim.displacement.to_string(),
+        claim.rms.map_or(String::new(), |(x_b, phi)| format!("{x_b:e} m / {phi:e} rad")),
+        ratios.join(" / "),
+        claim.effort.to_string(),
+    ]
+}
+
 fn figure(out: &mut String, plot: &Plot, caption: &str) {
     let _ = write!(out, "<figure>{}<figcaption>{}</figcaption></figure>", svg(plot), escape(caption));
 }
@@ -470,13 +501,21 @@ pub fn write(
 
     out.push_str("<h2 id=\"bump\">The paper's bump</h2>");
     let titles = [
-        "Like the paper's Tables III/IV (power: peak of |u1 s_f'| + |u2 s_r'|; RMS over the whole run)",
+        "Like the paper's Tables III/IV (power: peak of |u1 s_f'| + |u2 s_r'|; RMS over the whole run), the paper's own claims beside ours (docs/REPRODUCTION.md)",
         "The physics beside it (tyre extension beyond its static compression: LIFT-OFF; end: max over the last second)",
     ];
-    for ((header, cells), title) in report::tables(rows).iter().zip(titles) {
+    for (k, ((header, cells), title)) in report::tables(rows).into_iter().zip(titles).enumerate() {
         let _ = write!(out, "<h3>{}</h3>", escape(title));
-        let rows: Vec<Result<Vec<String>, String>> = cells.iter().cloned().map(Ok).collect();
-        table(&mut out, header, &rows);
+        let mut header = header;
+        let mut cells = cells;
+        if k == 0 {
+            header.extend(PAPER_HEADER);
+            for (row, cells) in rows.iter().zip(&mut cells) {
+                cells.extend(paper_cells(row));
+            }
+        }
+        let rows: Vec<Result<Vec<String>, String>> = cells.into_iter().map(Ok).collect();
+        table(&mut out, &header, &rows);
     }
     for o in outcomes {
         if let Err(e) = &o.result {

@@ -4,6 +4,7 @@
 //! JSON, Markdown) and plots.
 
 mod html;
+mod paper;
 mod plots;
 mod report;
 mod roads;
