@@ -93,6 +93,7 @@ fn main() {
         .filter(|fmu| fmu.model_identifier != interface::fmus::ROAD.model_identifier)
         .map(|fmu| flat::flatten(fmu))
         .collect();
-    ssp::write_packages(&manifest_dir.join("ssp"), &fmu_dir, &loop_fmus);
+    let road = flat::flatten(&interface::fmus::ROAD);
+    ssp::write_packages(&manifest_dir.join("ssp"), &fmu_dir, &loop_fmus, &road);
     packaging::write_c_header(&manifest_dir, &fmu_dir.join("include"));
 }

@@ -18,6 +18,14 @@
 //! - `resources/<Plant>.fmu`, `resources/<Controller>.fmu`: the FMUs just packaged in fmu/, copied
 //!   byte for byte (stored, not recompressed).
 //!
+//! And for every such controller `ssp/<Controller>RoadLoop.ssp`, the three-FMU system: the same
+//! loop with the road an FMU of its own, `Road` -> `HalfCar` (road_front, road_rear by name) <->
+//! controller, and a parameter binding that sets HalfCar's built-in `bump_height` to 0 (an inline
+//! `ssv:ParameterSet`, which libcosim and OMSimulator apply). The Road FMU keeps its defaults, the
+//! paper's bump (eq. 1, the same declarations as HalfCar's), so the package reproduces the two-FMU
+//! bump loop with the bump coming from the road FMU: a loop a user can check against the paper's
+//! scenario before giving the road another profile (ISO 8608, a table: docs/ROAD.md).
+//!
 //! Connectors: every plant output (so an SSP tool can plot all of them), and only the *connected*
 //! inputs of either component. An SSP may declare unconnected input connectors, but fmpy's SSP
 //! master (fmpy.ssp.ssd.get_connections) then wires the unconnected input to whatever connection it
@@ -58,6 +66,8 @@ struct SystemStructureDescription {
     xmlns_osp: &'static str,
     #[serde(rename = "@xmlns:oms")]
     xmlns_oms: &'static str,
+    #[serde(rename = "@xmlns:ssv")]
+    xmlns_ssv: &'static str,
     #[serde(rename = "@version")]
     version: &'static str,
     #[serde(rename = "@name")]
@@ -164,6 +174,57 @@ struct Component {
     kind: &'static str,
     #[serde(rename = "ssd:Connectors")]
     connectors: Connectors,
+    #[serde(rename = "ssd:ParameterBindings", skip_serializing_if = "Option::is_none")]
+    parameter_bindings: Option<ParameterBindings>,
+}
+
+/// Start values of a component's parameters, inline (SSP 1.0 section 5.3.6, SSV).
+#[derive(Serialize)]
+struct ParameterBindings {
+    #[serde(rename = "ssd:ParameterBinding")]
+    binding: ParameterBinding,
+}
+
+#[derive(Serialize)]
+struct ParameterBinding {
+    #[serde(rename = "ssd:ParameterValues")]
+    values: ParameterValues,
+}
+
+#[derive(Serialize)]
+struct ParameterValues {
+    #[serde(rename = "ssv:ParameterSet")]
+    set: ParameterSet,
+}
+
+#[derive(Serialize)]
+struct ParameterSet {
+    #[serde(rename = "@version")]
+    version: &'static str,
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "ssv:Parameters")]
+    parameters: Parameters,
+}
+
+#[derive(Serialize)]
+struct Parameters {
+    #[serde(rename = "ssv:Parameter")]
+    parameters: Vec<ParameterXml>,
+}
+
+#[derive(Serialize)]
+struct ParameterXml {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "ssv:Real")]
+    real: RealValue,
+}
+
+#[derive(Serialize)]
+struct RealValue {
+    #[serde(rename = "@value")]
+    value: String,
 }
 
 #[derive(Serialize)]
@@ -266,6 +327,15 @@ fn connections<'a>(plant: &'a FlatFmu, controller: &'a FlatFmu) -> Vec<Connectio
     measured.into_iter().chain(actuated).collect()
 }
 
+/// The road's outputs -> the plant's inputs of the same name.
+fn road_connections<'a>(road: &'a FlatFmu, plant: &'a FlatFmu) -> Vec<Connection<'a>> {
+    let plant_inputs: BTreeSet<&str> = variables(plant, Causality::Input).map(|v| v.name.as_str()).collect();
+    variables(road, Causality::Output)
+        .filter(|v| plant_inputs.contains(v.name.as_str()))
+        .map(|v| Connection { from: road.id(), from_connector: &v.name, to: plant.id(), to_connector: &v.name })
+        .collect()
+}
+
 fn base_unit(unit: &str) -> BaseUnit {
     let mut base = BaseUnit::default();
     for (name, exponent) in units::base_units(unit).unwrap_or(&[]) {
@@ -281,13 +351,25 @@ fn base_unit(unit: &str) -> BaseUnit {
     base
 }
 
-/// SystemStructure.ssd of the loop of `plant` and `controller`.
-fn system_structure(plant: &FlatFmu, controller: &FlatFmu, links: &[Connection]) -> String {
-    let name = format!("{}Loop", controller.id());
+/// A system: its name, its components in order, its connections, and the Real parameters it
+/// binds (component, name, value).
+struct Loop<'a> {
+    name: String,
+    plant: &'a FlatFmu,
+    controller: &'a FlatFmu,
+    components: Vec<&'a FlatFmu>,
+    links: Vec<Connection<'a>>,
+    bindings: Vec<(&'a str, &'static str, f64)>,
+}
+
+/// SystemStructure.ssd of `system`.
+fn system_structure(system: &Loop) -> String {
+    let (plant, controller, links) = (system.plant, system.controller, &system.links);
+    let name = system.name.clone();
     let connected = |id: &str, var: &str| links.iter().any(|c| c.to == id && c.to_connector == var);
     let mut used_units = BTreeSet::new();
     let mut components = Vec::new();
-    for fmu in [plant, controller] {
+    for fmu in system.components.iter().copied() {
         let id = fmu.id();
         let mut connectors = Vec::new();
         for v in &fmu.variables {
@@ -310,14 +392,34 @@ fn system_structure(plant: &FlatFmu, controller: &FlatFmu, links: &[Connection])
                 real: RealConnector { unit: (!v.unit.is_empty()).then_some(v.unit) },
             });
         }
+        let bound: Vec<ParameterXml> = system
+            .bindings
+            .iter()
+            .filter(|(component, _, _)| *component == id)
+            .map(|(_, name, value)| ParameterXml { name, real: RealValue { value: format!("{value:?}") } })
+            .collect();
         components.push(Component {
             name: id,
             source: format!("resources/{id}.fmu"),
             kind: "application/x-fmu-sharedlibrary",
             connectors: Connectors { connectors },
+            parameter_bindings: (!bound.is_empty()).then(|| ParameterBindings {
+                binding: ParameterBinding {
+                    values: ParameterValues {
+                        set: ParameterSet {
+                            version: "1.0",
+                            name: format!("{}Parameters", id),
+                            parameters: Parameters { parameters: bound },
+                        },
+                    },
+                },
+            }),
         });
     }
-    let driven: Vec<&str> = links.iter().filter(|c| c.to == plant.id()).map(|c| c.to_connector).collect();
+    // The plant inputs that `from` drives.
+    let driven = |from: &str| -> Vec<&str> {
+        links.iter().filter(|c| c.from == from && c.to == plant.id()).map(|c| c.to_connector).collect()
+    };
     // The loop's step is the controller's step for the SSP masters, which hold the inputs and pass
     // the feedthrough one step late (the plant's own is for the plant alone).
     let step = format!("{:?}", controller.fmu.default_experiment.held_step);
@@ -326,16 +428,25 @@ fn system_structure(plant: &FlatFmu, controller: &FlatFmu, links: &[Connection])
         xmlns_ssd: "http://ssp-standard.org/SSP1/SystemStructureDescription",
         xmlns_osp: OSP_NAMESPACE,
         xmlns_oms: OMS_NAMESPACE,
+        xmlns_ssv: "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
         version: "1.0",
         name: name.clone(),
         generation_tool: format!("halfcar_fmu {} (build.rs)", env!("CARGO_PKG_VERSION")),
         system: System {
             name,
             description: format!(
-                "Closed loop: {} measures the outputs of {} by name and drives its inputs {}",
+                "Closed loop: {} measures the outputs of {} by name and drives its inputs {}{}",
                 controller.id(),
                 plant.id(),
-                driven.join(", ")
+                driven(controller.id()).join(", "),
+                match system.components.iter().find(|c| c.id() != plant.id() && c.id() != controller.id()) {
+                    Some(road) => format!(
+                        "; {} drives {} (its built-in bump height bound to 0)",
+                        road.id(),
+                        driven(road.id()).join(", ")
+                    ),
+                    None => String::new(),
+                }
             ),
             elements: Elements { components },
             connections: Connections {
@@ -375,14 +486,14 @@ fn system_structure(plant: &FlatFmu, controller: &FlatFmu, links: &[Connection])
     let mut text = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     let mut serializer = quick_xml::se::Serializer::new(&mut text);
     serializer.indent(' ', 2);
-    ssd.serialize(serializer).unwrap_or_else(|e| panic!("{}: SystemStructure.ssd: {e}", controller.id()));
+    ssd.serialize(serializer).unwrap_or_else(|e| panic!("{}: SystemStructure.ssd: {e}", system.name));
     text.push('\n');
     text
 }
 
-/// Writes ssp/<Controller>Loop.ssp for every controller among `fmus`, from the FMUs in `fmu_dir`
-/// (a package whose bytes would not change is left alone).
-pub fn write_packages(ssp_dir: &Path, fmu_dir: &Path, fmus: &[FlatFmu]) {
+/// Writes ssp/<Controller>Loop.ssp and ssp/<Controller>RoadLoop.ssp for every controller among
+/// `fmus`, from the FMUs in `fmu_dir` (a package whose bytes would not change is left alone).
+pub fn write_packages(ssp_dir: &Path, fmu_dir: &Path, fmus: &[FlatFmu], road: &FlatFmu) {
     let plant = fmus.iter().find(|f| f.id() == PLANT).unwrap_or_else(|| panic!("no {PLANT} FMU declared"));
     std::fs::create_dir_all(ssp_dir).unwrap();
     for controller in fmus.iter().filter(|f| f.id() != PLANT) {
@@ -390,24 +501,46 @@ pub fn write_packages(ssp_dir: &Path, fmu_dir: &Path, fmus: &[FlatFmu]) {
         if links.is_empty() {
             continue;
         }
-        let ssd = system_structure(plant, controller, &links);
-        let mut bytes = Vec::new();
-        {
-            let mut zip = zip::ZipWriter::new(std::io::Cursor::new(&mut bytes));
-            let deflated = zip::write::SimpleFileOptions::default()
-                .compression_method(zip::CompressionMethod::Deflated)
-                .last_modified_time(zip::DateTime::default());
-            let stored = deflated.compression_method(zip::CompressionMethod::Stored);
-            zip.start_file("SystemStructure.ssd", deflated).unwrap();
-            zip.write_all(ssd.as_bytes()).unwrap();
-            zip.add_directory("resources/", deflated).unwrap();
-            for id in [plant.id(), controller.id()] {
-                let fmu = std::fs::read(fmu_dir.join(format!("{id}.fmu"))).unwrap();
-                zip.start_file(format!("resources/{id}.fmu"), stored).unwrap();
-                zip.write_all(&fmu).unwrap();
-            }
-            zip.finish().unwrap();
+        let two = Loop {
+            name: format!("{}Loop", controller.id()),
+            plant,
+            controller,
+            components: vec![plant, controller],
+            links: connections(plant, controller),
+            bindings: Vec::new(),
+        };
+        let three = Loop {
+            name: format!("{}RoadLoop", controller.id()),
+            plant,
+            controller,
+            components: vec![road, plant, controller],
+            links: road_connections(road, plant).into_iter().chain(links).collect(),
+            bindings: vec![(plant.id(), "bump_height", 0.0)],
+        };
+        for system in [two, three] {
+            write_package(ssp_dir, fmu_dir, &system);
         }
-        crate::packaging::write_if_changed(&ssp_dir.join(format!("{}Loop.ssp", controller.id())), &bytes);
     }
+}
+
+fn write_package(ssp_dir: &Path, fmu_dir: &Path, system: &Loop) {
+    let ssd = system_structure(system);
+    let mut bytes = Vec::new();
+    {
+        let mut zip = zip::ZipWriter::new(std::io::Cursor::new(&mut bytes));
+        let deflated = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated)
+            .last_modified_time(zip::DateTime::default());
+        let stored = deflated.compression_method(zip::CompressionMethod::Stored);
+        zip.start_file("SystemStructure.ssd", deflated).unwrap();
+        zip.write_all(ssd.as_bytes()).unwrap();
+        zip.add_directory("resources/", deflated).unwrap();
+        for id in system.components.iter().map(|c| c.id()) {
+            let fmu = std::fs::read(fmu_dir.join(format!("{id}.fmu"))).unwrap();
+            zip.start_file(format!("resources/{id}.fmu"), stored).unwrap();
+            zip.write_all(&fmu).unwrap();
+        }
+        zip.finish().unwrap();
+    }
+    crate::packaging::write_if_changed(&ssp_dir.join(format!("{}.ssp", system.name)), &bytes);
 }

@@ -59,7 +59,9 @@ def package(controller: str):
 
 def test_every_controller_has_its_package_and_nothing_else():
     assert len(CONTROLLERS) >= 5
-    assert sorted(p.stem for p in SSP_DIR.glob("*.ssp")) == sorted(f"{c}Loop" for c in CONTROLLERS)
+    # and the three-FMU systems with the Road FMU (test_ssp_road.py)
+    expected = [f"{c}Loop" for c in CONTROLLERS] + [f"{c}RoadLoop" for c in CONTROLLERS]
+    assert sorted(p.stem for p in SSP_DIR.glob("*.ssp")) == sorted(expected)
 
 
 @pytest.mark.parametrize("controller", CONTROLLERS)

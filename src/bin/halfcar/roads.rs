@@ -77,6 +77,9 @@ pub struct RoadOptions {
     pub classes_given: bool,
     /// `--road-step`: one step for every road run.
     pub step: Option<f64>,
+    /// `--road-length`: the ISO road's length before it repeats, m (Road.fmu's `iso_length`);
+    /// None: speed x run time, so that it does not repeat within the run.
+    pub length: Option<f64>,
     /// A measured profile (Road.fmu's `table_file`): run after the classes.
     pub table: Option<String>,
     /// m/s; None: the plant's speed (its `--speed` or default).
@@ -94,6 +97,7 @@ impl Default for RoadOptions {
             classes: parse_classes(DEFAULT_CLASSES).unwrap_or_default(),
             classes_given: false,
             step: None,
+            length: None,
             table: None,
             speed: None,
             seed: 1,
@@ -193,6 +197,8 @@ pub fn help() -> String {
   --road-speed M_PER_S speed on the roads (default: --speed, i.e. 60 km/h)
   --road-seed N        seed of the random road, 0 .. 2^31 - 1 (default: 1)
   --road-time SECONDS  time over which the figures are taken (default: {DEFAULT_DURATION})
+  --road-length M      the ISO road's length before it repeats (default: speed x run time); the same
+                       seed and length give the same road whatever the run time
   --road-warmup SECONDS
                        time before it, left out of the figures (default: {DEFAULT_WARMUP})
   --road-step SECONDS  one communication step for every road run (default, per loop: the largest step
@@ -228,8 +234,9 @@ fn parse_classes(text: &str) -> Result<Vec<RoadClass>, String> {
 }
 
 /// The road options that take a value (those of [`parse_flag`]).
-pub const VALUE_OPTIONS: [&str; 8] = [
+pub const VALUE_OPTIONS: [&str; 9] = [
     "--road-classes",
+    "--road-length",
     "--road-speed",
     "--road-seed",
     "--road-time",
@@ -249,6 +256,14 @@ pub fn parse_flag(options: &mut RoadOptions, flag: &str, value: &str) -> Option<
         "--road-classes" => parse_classes(value).map(|c| {
             options.classes = c;
             options.classes_given = true;
+        }),
+        "--road-length" => number().and_then(|v| {
+            if v >= 1.0 {
+                options.length = Some(v);
+                Ok(())
+            } else {
+                Err(format!("--road-length {v} must be at least 1 m"))
+            }
         }),
         "--road-step" => number().and_then(|v| {
             if v > 0.0 {
@@ -478,8 +493,8 @@ pub fn run_one(
                     ("iso_class".into(), *class as usize as f64),
                     ("iso_seed".into(), road.seed as f64),
                     ("speed".into(), v),
-                    // The road must not repeat within the run.
-                    ("iso_length".into(), (v * end_time).max(1.0)),
+                    // By default the road does not repeat within the run.
+                    ("iso_length".into(), road.length.unwrap_or((v * end_time).max(1.0))),
                 ],
                 strings: Vec::new(),
             },
