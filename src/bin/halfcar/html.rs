@@ -60,6 +60,21 @@ struct Plot {
     series: Vec<Series>,
 }
 
+impl Plot {
+    /// A plot over time (linear axes) of the quantity `y_label` in `y_unit`.
+    fn over_time(title: String, y_label: &str, y_unit: &str, series: Vec<Series>) -> Plot {
+        Plot {
+            title,
+            x_label: "time (s)".into(),
+            y_label: y_label.into(),
+            y_unit: y_unit.into(),
+            log_x: false,
+            log_y: false,
+            series,
+        }
+    }
+}
+
 /// Linear ticks at 1, 2 or 5 x 10^k covering [lo, hi].
 fn linear_ticks(lo: f64, hi: f64) -> Vec<f64> {
     let span = hi - lo;
@@ -534,15 +549,7 @@ pub fn write(
                 trace_series(&o.name, &run.trace, column, scale, window)
             })
             .collect();
-        let plot = Plot {
-            title: format!("Bump: {label}(t)"),
-            x_label: "time (s)".into(),
-            y_label: label.into(),
-            y_unit: unit.into(),
-            log_x: false,
-            log_y: false,
-            series,
-        };
+        let plot = Plot::over_time(format!("Bump: {label}(t)"), label, unit, series);
         figure(
             &mut out,
             &plot,
@@ -596,15 +603,8 @@ pub fn write(
                 .iter()
                 .filter_map(|c| trace_series(c, first, c, 1.0, window))
                 .collect();
-            let plot = Plot {
-                title: format!("The {} road under the wheels", road.label()),
-                x_label: "time (s)".into(),
-                y_label: "road height".into(),
-                y_unit: "m".into(),
-                log_x: false,
-                log_y: false,
-                series,
-            };
+            let plot =
+                Plot::over_time(format!("The {} road under the wheels", road.label()), "road height", "m", series);
             figure(
                 &mut out,
                 &plot,
@@ -619,15 +619,7 @@ pub fn write(
         ] {
             let series =
                 runs.iter().filter_map(|(name, trace)| trace_series(name, trace, column, scale, window)).collect();
-            let plot = Plot {
-                title: format!("The {} road: {label}(t)", road.label()),
-                x_label: "time (s)".into(),
-                y_label: label.into(),
-                y_unit: unit.into(),
-                log_x: false,
-                log_y: false,
-                series,
-            };
+            let plot = Plot::over_time(format!("The {} road: {label}(t)", road.label()), label, unit, series);
             figure(
                 &mut out,
                 &plot,

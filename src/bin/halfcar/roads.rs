@@ -58,7 +58,7 @@ pub const ROAD_STEPS: [(&str, f64); 11] = [
     ("HalfCar", 2e-3),
     ("CentralizedPI", 2e-3),
     ("DecentralizedPIInverse", 5e-4),
-    ("DecentralizedPIStateFeedback", 5e-4),
+    ("DecentralizedPIStateFeedback", 2e-4),
     ("DecentralizedPID", 2e-4),
     ("SequentialPID", 2e-4),
     ("CentralizedHinf", 5e-4),
