@@ -27,6 +27,7 @@ from test_controllers import ALL_CONTROLLERS, BASELINE_CONTROLLERS, CONTROLLERS
 BINARY = REPO / "target" / "release" / "halfcar"
 BUMP_TIME = 0.1
 END = 0.5
+ROAD_TIME = 4.0
 # Loops also compared with the held-input binary (--hold), at their DefaultExperiment step.
 HELD = ["CentralizedPI", "DecentralizedPIInverse"]
 
@@ -42,7 +43,9 @@ def run_binary(*args: str, check: bool = True) -> subprocess.CompletedProcess:
 @pytest.fixture(scope="module")
 def main_job(tmp_path_factory):
     out = tmp_path_factory.mktemp("main_job")
-    result = run_binary("--bump-time", str(BUMP_TIME), "--end", str(END), "--out", str(out))
+    # The default run but shorter: the bump early, and 4 s of road figures instead of 30.
+    result = run_binary("--bump-time", str(BUMP_TIME), "--end", str(END), "--road-time", str(ROAD_TIME),
+                        "--road-warmup", "1", "--out", str(out))
     table = json.loads((out / "table.json").read_text())
     return out, result.stdout, table
 
@@ -235,3 +238,21 @@ def test_a_step_too_large_for_a_loop_is_reported_as_diverged_not_as_a_crash(tmp_
     row = json.loads((tmp_path / "table.json").read_text())["runs"][0]
     assert row["diverged_at"] is not None and "DIVERGED" in result.stdout
     assert result.returncode == 0
+
+
+def test_the_default_run_drives_every_loop_over_a_class_c_road_on_both_vehicles(main_job):
+    """Besides the bump, every loop of the run on the ISO 8608 class C road at 60 km/h (docs/RIDE.md),
+    for the paper's vehicle and the honest one: a row with figures for each in roads.json, and the
+    ride table printed after the bump tables."""
+    out, stdout, table = main_job
+    runs = [r["run"] for r in table["runs"]]
+    for folder in (out, out / "physical"):
+        roads = json.loads((folder / "roads.json").read_text())
+        assert roads["speed"] == pytest.approx(60 / 3.6) and roads["duration"] == ROAD_TIME
+        assert [r["run"] for r in roads["runs"]] == runs
+        assert {r["class"] for r in roads["runs"]} == {"C"}
+        for r in roads["runs"]:
+            assert r["diverged_at"] is None and r["a_w_centre"] > 0 and r["tyre_load_ratio_front"] > 0, r
+    title = "ISO 8608 class C (Gd(n0) = 256 x 1e-6 m^3), 16.6667 m/s (60.0 km/h), seed 1"
+    assert stdout.count(title) == 2
+    assert stdout.index("Like the paper's Tables III/IV") < stdout.index(title)

@@ -282,8 +282,8 @@ def test_a_loop_that_diverges_on_the_road_has_one_line_and_no_figures(tmp_path):
     ends where it blows up, the table and the report say so in one line, and no figure is given."""
     report = tmp_path / "sub" / "report.html"
     result = run_binary("--controllers", "DecentralizedPID", "--vehicle", "paper", "--no-open-loop", "--step", "5e-3",
-                        "--no-plots",
-                        "--roads", "--road-classes", "A", "--road-time", "5", "--report", str(report),
+                        "--no-plots", "--road-step", "5e-3",
+                        "--road-classes", "A", "--road-time", "5", "--report", str(report),
                         "--out", str(tmp_path), check=False)
     assert result.returncode == 0 and "panicked" not in result.stderr, result.stderr
     row = json.loads((tmp_path / "roads.json").read_text())["runs"][0]
