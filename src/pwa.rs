@@ -47,7 +47,7 @@
 //! the state into (chattering, sliding) produces switch after switch: more than `max_switches` in
 //! one step is an error, never a hang.
 
-use crate::lti::{apply_transition, exosystem_transition};
+use crate::lti::{all_finite, apply_columns, apply_transition, expm, try_exosystem_transition};
 use nalgebra::{DMatrix, DVector};
 use std::sync::Arc;
 
@@ -104,12 +104,66 @@ pub trait PiecewiseAffine {
 
 /// The inputs over one step: the exosystem's exact value, its phase and where the phase changes.
 pub trait Exosystem {
-    /// w at `time` (closed form: the stepping resets w from it at every segment and switch).
-    fn value(&self, time: f64) -> DVector<f64>;
+    /// w at `time` into `out` (closed form: the stepping resets w from it at every segment and
+    /// switch).
+    fn value(&self, time: f64, out: &mut [f64]);
     /// The phase on (from, to), an interval between two breakpoints.
     fn phase(&self, from: f64, to: f64) -> u64;
-    /// The breakpoints strictly inside (from, to), sorted.
-    fn breakpoints(&self, from: f64, to: f64) -> Vec<f64>;
+    /// Appends the breakpoints strictly inside (from, to) to `out`, sorted.
+    fn breakpoints(&self, from: f64, to: f64, out: &mut Vec<f64>);
+}
+
+/// w at `time` as a vector.
+fn value_of<E: Exosystem + ?Sized>(exo: &E, time: f64, m: usize) -> DVector<f64> {
+    let mut w = DVector::zeros(m);
+    exo.value(time, w.as_mut_slice());
+    w
+}
+
+/// The rows of a matrix by their non-zero entries: `out = M z` at the cost of those entries.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SparseRows {
+    /// Row r is `entries[start[r]..start[r + 1]]`, in column order.
+    start: Vec<usize>,
+    entries: Vec<(usize, f64)>,
+    columns: usize,
+}
+
+impl SparseRows {
+    pub fn new(m: &DMatrix<f64>) -> SparseRows {
+        let mut start = vec![0];
+        let mut entries = Vec::new();
+        for row in m.row_iter() {
+            entries.extend(row.iter().enumerate().filter(|(_, v)| **v != 0.0).map(|(j, v)| (j, *v)));
+            start.push(entries.len());
+        }
+        SparseRows { start, entries, columns: m.ncols() }
+    }
+
+    pub fn rows(&self) -> usize {
+        self.start.len() - 1
+    }
+
+    /// Row `r` times z, the terms summed in column order (the dense product's sums less its
+    /// zero terms). `z` must have the matrix's number of columns.
+    #[inline]
+    pub fn row_dot(&self, r: usize, z: &[f64]) -> f64 {
+        let (from, to) = (self.start[r], self.start[r + 1]);
+        let mut sum = 0.0;
+        for (j, v) in &self.entries[from..to] {
+            sum += v * z[*j];
+        }
+        sum
+    }
+
+    /// `out = M z` (the first `out.len()` rows).
+    #[inline]
+    pub fn apply(&self, z: &[f64], out: &mut [f64]) {
+        debug_assert_eq!(z.len(), self.columns);
+        for (r, slot) in out.iter_mut().enumerate().take(self.rows()) {
+            *slot = self.row_dot(r, z);
+        }
+    }
 }
 
 /// Limits of the search for switching instants.
@@ -157,6 +211,10 @@ struct ModeData {
     h: DMatrix<f64>,
     /// [h; h F]: the indicators and their derivatives in one product.
     hd: DMatrix<f64>,
+    /// `hd` by its non-zero entries.
+    sides: SparseRows,
+    /// [A | G]: dx/dt = [A | G] [x; w].
+    rhs: DMatrix<f64>,
     /// h F^2.
     hf2: DMatrix<f64>,
     /// |h F^2|, entrywise.
@@ -180,21 +238,36 @@ struct CurvatureBound {
     rows: DMatrix<f64>,
 }
 
-/// A small cache with round-robin eviction.
+/// A small cache with round-robin eviction; the last entry found is tried first.
 #[derive(Clone, Debug)]
 struct Cache<K, V> {
     entries: Vec<(K, V)>,
     next: usize,
     capacity: usize,
+    last: usize,
 }
 
 impl<K: PartialEq + Copy, V: Clone> Cache<K, V> {
     fn new(capacity: usize) -> Self {
-        Cache { entries: Vec::new(), next: 0, capacity }
+        Cache { entries: Vec::new(), next: 0, capacity, last: 0 }
     }
 
-    fn get(&self, key: K) -> Option<V> {
-        self.entries.iter().find(|(k, _)| *k == key).map(|(_, v)| v.clone())
+    fn find(&self, key: K) -> Option<usize> {
+        match self.entries.get(self.last) {
+            Some((k, _)) if *k == key => Some(self.last),
+            _ => self.entries.iter().position(|(k, _)| *k == key),
+        }
+    }
+
+    fn get(&mut self, key: K) -> Option<V> {
+        let index = self.find(key)?;
+        self.last = index;
+        Some(self.entries[index].1.clone())
+    }
+
+    /// The value of `key` without a clone (for `&self` callers).
+    fn peek(&self, key: K) -> Option<&V> {
+        self.find(key).map(|index| &self.entries[index].1)
     }
 
     fn insert(&mut self, key: K, value: V) {
@@ -209,6 +282,7 @@ impl<K: PartialEq + Copy, V: Clone> Cache<K, V> {
     fn clear(&mut self) {
         self.entries.clear();
         self.next = 0;
+        self.last = 0;
     }
 
     /// Drops the entry of `key` (before a replacement is inserted).
@@ -216,6 +290,7 @@ impl<K: PartialEq + Copy, V: Clone> Cache<K, V> {
         if let Some(index) = self.entries.iter().position(|(k, _)| *k == key) {
             self.entries.remove(index);
             self.next = 0;
+            self.last = 0;
         }
     }
 }
@@ -227,6 +302,37 @@ struct Point {
     z: DVector<f64>,
 }
 
+/// Room for one step, reused from step to step (a step at a seen length allocates nothing).
+#[derive(Clone, Debug, Default)]
+struct Workspace {
+    /// x at the start of the current segment, then at its end.
+    x: Vec<f64>,
+    /// [x; w] at the start and the end of the interval examined.
+    za: Vec<f64>,
+    zb: Vec<f64>,
+    /// |z| at the start.
+    z_abs: Vec<f64>,
+    /// [g; g'] at the start and the end.
+    sides_a: Vec<f64>,
+    sides_b: Vec<f64>,
+    /// The curvature bound M of each surface.
+    bound: Vec<f64>,
+    /// The step's start, its breakpoints and its end.
+    cuts: Vec<f64>,
+}
+
+impl Workspace {
+    fn size(&mut self, n: usize, m: usize, k: usize) {
+        self.x.resize(n, 0.0);
+        for z in [&mut self.za, &mut self.zb, &mut self.z_abs] {
+            z.resize(n + m, 0.0);
+        }
+        self.sides_a.resize(2 * k, 0.0);
+        self.sides_b.resize(2 * k, 0.0);
+        self.bound.resize(k, 0.0);
+    }
+}
+
 /// The exact stepper with its caches (transitions per (mode, phase, length)).
 #[derive(Clone, Debug)]
 pub struct PwaStepper {
@@ -234,6 +340,20 @@ pub struct PwaStepper {
     modes: Cache<(Mode, u64), Arc<ModeData>>,
     transitions: Cache<(Mode, u64, u64), Arc<Transition>>,
     bounds: Cache<(Mode, u64), Arc<CurvatureBound>>,
+    work: Workspace,
+}
+
+/// Whether no surface is crossed on an interval of length `width` whose ends have the sides
+/// `a`, `b` ([g; g']): every surface is on the side of `mode` at the end and the lower bound of
+/// its p over the interval, with |p''| <= `bound`, is >= 0 (module docs). A NaN certifies nothing.
+fn certified_free(mode: Mode, a: &[f64], b: &[f64], bound: &[f64], width: f64) -> bool {
+    let k = bound.len();
+    (0..k).all(|j| {
+        let on = bit(mode, j);
+        let sigma = if on { 1.0 } else { -1.0 };
+        positive(b[j], b[k + j], on) == on
+            && lower_bound(sigma * a[j], sigma * a[k + j], sigma * b[j], sigma * b[k + j], bound[j], width) >= 0.0
+    })
 }
 
 /// The side of a surface at a point: the mode-bit rule of the module docs.
@@ -294,13 +414,18 @@ impl ModeData {
                 return Err(format!("{name} of mode {mode:#x} is {got:?}, the system needs {want:?}"));
             }
         }
+        let mut rhs = DMatrix::zeros(n, n + m);
+        rhs.columns_mut(0, n).copy_from(&dynamics.a);
+        rhs.columns_mut(n, m).copy_from(&dynamics.g);
         if k == 0 {
             let empty = DMatrix::zeros(0, 0);
             return Ok(ModeData {
                 dynamics,
                 f: empty.clone(),
                 h: empty.clone(),
+                sides: SparseRows::new(&empty),
                 hd: empty.clone(),
+                rhs,
                 hf2: empty.clone(),
                 hf2_abs: empty.clone(),
                 f_abs: empty,
@@ -323,7 +448,8 @@ impl ModeData {
         hd.rows_mut(k, k).copy_from(&hf);
         let f_abs = f.abs();
         let f_norm = f_abs.row_iter().map(|row| row.sum()).fold(0.0, f64::max);
-        Ok(ModeData { dynamics, f, h, hd, hf2, hf2_abs, f_abs, f_norm })
+        let sides = SparseRows::new(&hd);
+        Ok(ModeData { dynamics, f, h, hd, sides, rhs, hf2, hf2_abs, f_abs, f_norm })
     }
 
     /// M_j over [0, s] from |z(0)| by the series of e^{|F| s}, with its tail bounded in norm.
@@ -361,7 +487,7 @@ impl ModeData {
     }
 
     /// x at s (either sign) from z: chained series when that is cheaper, else an exponential.
-    fn flow(&self, z: &DVector<f64>, s: f64) -> DVector<f64> {
+    fn flow(&self, z: &DVector<f64>, s: f64) -> Result<DVector<f64>, String> {
         let n = self.dynamics.a.nrows();
         let reach = self.f_norm * s.abs();
         if reach <= SERIES_REACH * CHAINED_SERIES {
@@ -370,16 +496,23 @@ impl ModeData {
             for _ in 0..pieces as usize {
                 z = series_advance(&self.f, &z, s / pieces);
             }
-            z.rows(0, n).into_owned()
+            Ok(z.rows(0, n).into_owned())
         } else {
             let d = &self.dynamics;
-            exosystem_transition(&d.a, &d.g, &d.s, s) * z
+            Ok(try_exosystem_transition(&d.a, &d.g, &d.s, s)? * z)
         }
+    }
+
+    /// [g; g'] at z.
+    fn sides_at(&self, z: &[f64]) -> DVector<f64> {
+        let mut sides = DVector::zeros(self.sides.rows());
+        self.sides.apply(z, sides.as_mut_slice());
+        sides
     }
 }
 
 /// Indicator values g = H [x; w] (one per surface) in `phase`.
-pub fn indicators<S: PiecewiseAffine + ?Sized>(system: &S, phase: u64, x: &[f64], w: &DVector<f64>) -> DVector<f64> {
+pub fn indicators<S: PiecewiseAffine + ?Sized>(system: &S, phase: u64, x: &[f64], w: &[f64]) -> DVector<f64> {
     system.indicator_rows(phase) * stack(x, w)
 }
 
@@ -388,7 +521,7 @@ pub fn mode_at<S: PiecewiseAffine + ?Sized>(
     system: &S,
     phase: u64,
     x: &[f64],
-    w: &DVector<f64>,
+    w: &[f64],
     previous: Mode,
 ) -> Result<Mode, String> {
     match system.surface_count() {
@@ -402,16 +535,16 @@ pub fn mode_at<S: PiecewiseAffine + ?Sized>(
     Ok(mode_from(&data, &stack(x, w), previous))
 }
 
-fn stack(x: &[f64], w: &DVector<f64>) -> DVector<f64> {
+fn stack(x: &[f64], w: &[f64]) -> DVector<f64> {
     DVector::from_iterator(x.len() + w.len(), x.iter().copied().chain(w.iter().copied()))
 }
 
 fn mode_from(data: &ModeData, z: &DVector<f64>, previous: Mode) -> Mode {
-    mode_of_sides(&(&data.hd * z), previous)
+    mode_of_sides(data.sides_at(z.as_slice()).as_slice(), previous)
 }
 
 /// The mode from [g; g'] (the product with [h; h F]).
-fn mode_of_sides(sides: &DVector<f64>, previous: Mode) -> Mode {
+fn mode_of_sides(sides: &[f64], previous: Mode) -> Mode {
     let k = sides.len() / 2;
     (0..k).fold(0, |mode, j| mode | (u64::from(positive(sides[j], sides[k + j], bit(previous, j))) << j))
 }
@@ -427,7 +560,13 @@ fn record(events: &mut Vec<Event>, time: f64, old: Mode, new: Mode, count: usize
 impl PwaStepper {
     pub fn new(settings: PwaSettings) -> Result<PwaStepper, String> {
         settings.validate()?;
-        Ok(PwaStepper { settings, modes: Cache::new(16), transitions: Cache::new(256), bounds: Cache::new(16) })
+        Ok(PwaStepper {
+            settings,
+            modes: Cache::new(16),
+            transitions: Cache::new(256),
+            bounds: Cache::new(16),
+            work: Workspace::default(),
+        })
     }
 
     pub fn settings(&self) -> &PwaSettings {
@@ -439,6 +578,30 @@ impl PwaStepper {
         self.modes.clear();
         self.transitions.clear();
         self.bounds.clear();
+    }
+
+    /// `out = [A | G] [x; w]` = dx/dt of (mode, phase) at z = [x; w] if the stepper has met that
+    /// mode (its dynamics are cached); false, `out` untouched, if it has not.
+    pub fn cached_rate(&self, mode: Mode, phase: u64, z: &[f64], out: &mut [f64]) -> bool {
+        let Some(data) = self.modes.peek((mode, phase)) else { return false };
+        let n = data.rhs.nrows();
+        if z.len() != data.rhs.ncols() || out.len() != n {
+            return false;
+        }
+        let (x, w) = z.split_at(n);
+        apply_columns(data.rhs.as_slice(), x, w, out);
+        true
+    }
+
+    /// [g; g'] (indicators, then their derivatives) of (mode, phase) at z = [x; w] if the stepper
+    /// has met that mode; false, `out` untouched, if it has not.
+    pub fn cached_sides(&self, mode: Mode, phase: u64, z: &[f64], out: &mut [f64]) -> bool {
+        let Some(data) = self.modes.peek((mode, phase)) else { return false };
+        if z.len() != data.sides.columns || out.len() != data.sides.rows() {
+            return false;
+        }
+        data.sides.apply(z, out);
+        true
     }
 
     fn mode_data<S: PiecewiseAffine + ?Sized>(
@@ -455,40 +618,44 @@ impl PwaStepper {
         Ok(data)
     }
 
-    fn transition(&mut self, data: &ModeData, mode: Mode, phase: u64, tau: f64) -> Arc<Transition> {
+    /// The exact step over `tau` in (mode, phase), refused with the reason where `tau` is beyond
+    /// what the matrix exponential can compute (`crate::lti::expm`).
+    fn transition(&mut self, data: &ModeData, mode: Mode, phase: u64, tau: f64) -> Result<Arc<Transition>, String> {
         let key = (mode, phase, tau.to_bits());
         if let Some(transition) = self.transitions.get(key) {
-            return transition;
+            return Ok(transition);
         }
         let d = &data.dynamics;
-        let top = exosystem_transition(&d.a, &d.g, &d.s, tau);
+        let top = try_exosystem_transition(&d.a, &d.g, &d.s, tau)?;
         let transition = Arc::new(Transition { top });
         self.transitions.insert(key, transition.clone());
-        transition
+        Ok(transition)
     }
 
     /// The curvature bound K of (mode, phase) over lengths up to `tau` (module docs): the cached
     /// one if it covers `tau`, else a new one.
-    fn curvature(&mut self, data: &ModeData, mode: Mode, phase: u64, tau: f64) -> Arc<CurvatureBound> {
+    fn curvature(&mut self, data: &ModeData, mode: Mode, phase: u64, tau: f64) -> Result<Arc<CurvatureBound>, String> {
         if let Some(bound) = self.bounds.get((mode, phase)) {
             if tau <= bound.tau {
-                return bound;
+                return Ok(bound);
             }
         }
         let pieces = (2.0 * data.f_norm * tau).ceil().clamp(1.0, MAX_BOUND_PIECES);
         let piece = tau / pieces;
-        let advance = (&data.f * piece).exp();
+        let too_long =
+            |why: String| format!("an interval of {tau:e} s is too long for the system's time scales: {why}");
+        let advance = expm(&(&data.f * piece)).map_err(too_long)?;
         let mut row = data.hf2.clone();
         let mut largest = row.abs();
         for _ in 1..pieces as usize {
             row = &row * &advance;
             largest.zip_apply(&row, |m, r| *m = m.max(r.abs()));
         }
-        let rows = (largest * (&data.f_abs * piece).exp()) * (1.0 + BOUND_MARGIN);
+        let rows = (largest * expm(&(&data.f_abs * piece)).map_err(too_long)?) * (1.0 + BOUND_MARGIN);
         let bound = Arc::new(CurvatureBound { tau, rows });
         self.bounds.retain_key((mode, phase));
         self.bounds.insert((mode, phase), bound.clone());
-        bound
+        Ok(bound)
     }
 
     /// Advances x (and the mode) exactly from `time` to `time + step`, splitting at the
@@ -517,20 +684,22 @@ impl PwaStepper {
             return Err(format!("a step from t = {time} s of {step} s: both must be finite and the step > 0"));
         }
         let first_event = events.len();
-        let result = self.advance(system, exo, time, step, x, *mode, events);
+        let mut work = std::mem::take(&mut self.work);
+        work.size(n, system.exo_count(), count);
+        work.x.copy_from_slice(x);
+        let result = self.advance(system, exo, time, step, &mut work, *mode, events);
         match result {
-            Ok((xv, new_mode)) => {
-                x.copy_from_slice(xv.as_slice());
+            Ok(new_mode) => {
+                x.copy_from_slice(&work.x);
                 *mode = new_mode;
-                Ok(())
             }
-            Err(message) => {
-                events.truncate(first_event);
-                Err(message)
-            }
+            Err(_) => events.truncate(first_event),
         }
+        self.work = work;
+        result.map(|_| ())
     }
 
+    /// The step of [`PwaStepper::step`] on `work.x`.
     #[allow(clippy::too_many_arguments)]
     fn advance<S: PiecewiseAffine + ?Sized, E: Exosystem + ?Sized>(
         &mut self,
@@ -538,61 +707,77 @@ impl PwaStepper {
         exo: &E,
         time: f64,
         step: f64,
-        x: &[f64],
+        work: &mut Workspace,
         mut mode: Mode,
         events: &mut Vec<Event>,
-    ) -> Result<(DVector<f64>, Mode), String> {
-        let (n, count) = (system.state_count(), system.surface_count());
+    ) -> Result<Mode, String> {
+        let (n, m, count) = (system.state_count(), system.exo_count(), system.surface_count());
         let end = time + step;
-        let mut cuts = vec![time];
-        cuts.extend(exo.breakpoints(time, end));
-        cuts.push(end);
-        let mut xv = DVector::from_column_slice(x);
+        work.cuts.clear();
+        work.cuts.push(time);
+        exo.breakpoints(time, end, &mut work.cuts);
+        work.cuts.push(end);
+        let single = work.cuts.len() == 2;
         let mut switches = 0;
-        for pair in cuts.windows(2) {
-            let (from, to) = (pair[0], pair[1]);
+        for segment in 1..work.cuts.len() {
+            let (from, to) = (work.cuts[segment - 1], work.cuts[segment]);
             let phase = exo.phase(from, to);
             let mut start = from;
-            let mut w = exo.value(start);
-            if w.len() != system.exo_count() {
-                return Err(format!("the exosystem gives {} values, the system needs {}", w.len(), system.exo_count()));
-            }
-            let mut start_sides = None;
+            work.za[..n].copy_from_slice(&work.x);
+            exo.value(start, &mut work.za[n..]);
+            let mut start_sides = false;
             if count > 0 {
                 // the inputs may have jumped at the communication point: the mode follows the signs
                 let data = self.mode_data(system, mode, phase)?;
-                let sides = &data.hd * stack(xv.as_slice(), &w);
-                let new = mode_of_sides(&sides, mode);
+                data.sides.apply(&work.za, &mut work.sides_a);
+                let new = mode_of_sides(&work.sides_a, mode);
                 record(events, start, mode, new, count);
-                if new == mode {
-                    start_sides = Some(sides);
-                }
+                start_sides = new == mode;
                 mode = new;
             }
             loop {
                 let data = self.mode_data(system, mode, phase)?;
                 // An unsplit step has exactly the step's length ((t + h) - t need not be h), as
                 // in the linear plant's stepping, so a fixed step hits the cache and both agree.
-                let tau = if cuts.len() == 2 && start == time { step } else { to - start };
-                let cached = self.transitions.get((mode, phase, tau.to_bits())).is_some();
-                let x_end = if count == 0 || tau == step || cached {
-                    let transition = self.transition(&data, mode, phase, tau);
-                    apply_transition(&transition.top, &xv, &w)
+                let tau = if single && start == time { step } else { to - start };
+                let cached = self.transitions.find((mode, phase, tau.to_bits())).is_some();
+                if count == 0 || tau == step || cached {
+                    let transition = self.transition(&data, mode, phase, tau)?;
+                    let (x, w) = work.za.split_at(n);
+                    crate::lti::apply_transition_into(&transition.top, x, w, &mut work.zb[..n]);
                 } else {
                     // a restart or a split segment: a length of its own, not worth an exponential
-                    self.compose(&data, mode, phase, exo, start, to, step, &xv)
-                };
+                    let x_start = DVector::from_column_slice(&work.za[..n]);
+                    let x_end = self.compose(&data, mode, phase, exo, start, to, step, &x_start)?;
+                    work.zb[..n].copy_from_slice(x_end.as_slice());
+                }
                 if count == 0 {
-                    xv = x_end;
+                    work.x.copy_from_slice(&work.zb[..n]);
                     break;
                 }
-                let a = Point { time: start, z: stack(xv.as_slice(), &w) };
-                let b = Point { time: to, z: stack(x_end.as_slice(), &exo.value(to)) };
+                exo.value(to, &mut work.zb[n..]);
                 // over the whole step, so that later steps and restarts in this mode reuse it
-                let curvature = self.curvature(&data, mode, phase, tau.max(step));
-                match self.first_switch(&data, &curvature, mode, phase, step, exo, a, b, start_sides.take())? {
+                let curvature = self.curvature(&data, mode, phase, tau.max(step))?;
+                if !start_sides {
+                    data.sides.apply(&work.za, &mut work.sides_a);
+                }
+                data.sides.apply(&work.zb, &mut work.sides_b);
+                for (a, z) in work.z_abs.iter_mut().zip(&work.za) {
+                    *a = z.abs();
+                }
+                let (x_abs, w_abs) = work.z_abs.split_at(n);
+                apply_columns(curvature.rows.as_slice(), x_abs, w_abs, &mut work.bound);
+                // the cheap sufficient test first: no surface near enough to be reached
+                if certified_free(mode, &work.sides_a, &work.sides_b, &work.bound, tau) {
+                    work.x.copy_from_slice(&work.zb[..n]);
+                    break;
+                }
+                let a = Point { time: start, z: DVector::from_column_slice(&work.za) };
+                let b = Point { time: to, z: DVector::from_column_slice(&work.zb) };
+                let a_sides = DVector::from_column_slice(&work.sides_a);
+                match self.first_switch(&data, &curvature, mode, phase, step, exo, a, b, Some(a_sides))? {
                     None => {
-                        xv = x_end;
+                        work.x.copy_from_slice(&work.zb[..n]);
                         break;
                     }
                     Some(point) => {
@@ -604,16 +789,18 @@ impl PwaStepper {
                         }
                         mode = new;
                         start = point.time;
-                        xv = point.z.rows(0, n).into_owned();
-                        w = exo.value(start);
+                        work.za.copy_from_slice(point.z.as_slice());
+                        exo.value(start, &mut work.za[n..]);
+                        start_sides = false;
                     }
                 }
             }
+            debug_assert_eq!(work.za.len(), n + m);
         }
-        if xv.iter().any(|v| !v.is_finite()) {
+        if !all_finite(&work.x) {
             return Err("the state became non-finite".into());
         }
-        Ok((xv, mode))
+        Ok(mode)
     }
 
     /// x at `to` from x at `start` (to - start <= step) by the cached transitions of the halves
@@ -630,8 +817,8 @@ impl PwaStepper {
         to: f64,
         step: f64,
         x: &DVector<f64>,
-    ) -> DVector<f64> {
-        let n = x.len();
+    ) -> Result<DVector<f64>, String> {
+        let (n, m) = (x.len(), data.dynamics.s.nrows());
         let mut x = x.clone();
         let mut t = start;
         let mut piece = step;
@@ -641,17 +828,17 @@ impl PwaStepper {
                 break;
             }
             if to - t >= piece {
-                let transition = self.transition(data, mode, phase, piece);
-                x = apply_transition(&transition.top, &x, &exo.value(t));
+                let transition = self.transition(data, mode, phase, piece)?;
+                x = apply_transition(&transition.top, &x, &value_of(exo, t, m));
                 t += piece;
             }
         }
         let rest = to - t;
         if rest != 0.0 {
-            x = data.flow(&stack(x.as_slice(), &exo.value(t)), rest);
+            x = data.flow(&stack(x.as_slice(), value_of(exo, t, m).as_slice()), rest)?;
         }
         debug_assert_eq!(x.len(), n);
-        x
+        Ok(x)
     }
 
     fn chatter_message<S: PiecewiseAffine + ?Sized>(&self, system: &S, from: f64, to: f64, events: &[Event]) -> String {
@@ -708,8 +895,8 @@ impl PwaStepper {
                 ));
             }
             let mut bound = data.bound_over(curvature, &a.z);
-            let sa = a_sides.take().unwrap_or_else(|| &data.hd * &a.z);
-            let sb = &data.hd * &b.z;
+            let sa = a_sides.take().unwrap_or_else(|| data.sides_at(a.z.as_slice()));
+            let sb = data.sides_at(b.z.as_slice());
             let (ga, da) = (sa.rows(0, k), sa.rows(k, k));
             let (gb, db) = (sb.rows(0, k), sb.rows(k, k));
             let mut active = 0;
@@ -757,7 +944,7 @@ impl PwaStepper {
             if let (1, Some(j)) = (active, changed) {
                 let (d0, d1) = (da[j], db[j]);
                 if d0 * d1 > 0.0 && d0.abs() + d1.abs() > bound[j] * width {
-                    let point = self.refine(data, mode, phase, step, exo, j, bit(mode, j), &a, &b, width);
+                    let point = self.refine(data, mode, phase, step, exo, j, bit(mode, j), &a, &b, width)?;
                     return Ok(Some(point));
                 }
             }
@@ -766,10 +953,11 @@ impl PwaStepper {
             let x_mid = if data.f_norm * half <= SERIES_REACH {
                 series_advance(&data.f, &a.z, half).rows(0, n).into_owned()
             } else {
-                let transition = self.transition(data, mode, phase, half);
+                let transition = self.transition(data, mode, phase, half)?;
                 &transition.top * &a.z
             };
-            let mid = Point { time: mid_time, z: stack(x_mid.as_slice(), &exo.value(mid_time)) };
+            let m = data.dynamics.s.nrows();
+            let mid = Point { time: mid_time, z: stack(x_mid.as_slice(), value_of(exo, mid_time, m).as_slice()) };
             pending.push((mid.clone(), b, half));
             pending.push((a, mid, half));
         }
@@ -791,7 +979,7 @@ impl PwaStepper {
         a: &Point,
         b: &Point,
         width: f64,
-    ) -> Point {
+    ) -> Result<Point, String> {
         let tol = self.settings.time_tolerance;
         let sigma = if on { 1.0 } else { -1.0 };
         let h = data.hd.row(j);
@@ -816,13 +1004,14 @@ impl PwaStepper {
             // the step from its lower end
             let (base, ds) = if s - lo <= hi - s { (&z_lo, s - lo) } else { (&z_hi, s - hi) };
             let x = if data.f_norm * ds.abs() <= SERIES_REACH * CHAINED_SERIES {
-                data.flow(base, ds)
+                data.flow(base, ds)?
             } else {
                 let n = data.dynamics.a.nrows();
                 let x_lo = z_lo.rows(0, n).into_owned();
-                self.compose(data, mode, phase, exo, a.time + lo, a.time + s, step, &x_lo)
+                self.compose(data, mode, phase, exo, a.time + lo, a.time + s, step, &x_lo)?
             };
-            let z = stack(x.as_slice(), &exo.value(a.time + s));
+            let m = data.dynamics.s.nrows();
+            let z = stack(x.as_slice(), value_of(exo, a.time + s, m).as_slice());
             let g = h.dot(&z.transpose());
             let d = hf.dot(&z.transpose());
             let crossed = positive(g, d, on) != on;
@@ -845,7 +1034,7 @@ impl PwaStepper {
             step_before = next - s;
             s = next;
         }
-        Point { time: a.time + hi, z: z_hi }
+        Ok(Point { time: a.time + hi, z: z_hi })
     }
 }
 
@@ -888,15 +1077,13 @@ mod tests {
     struct Constant;
 
     impl Exosystem for Constant {
-        fn value(&self, _time: f64) -> DVector<f64> {
-            DVector::from_element(1, 1.0)
+        fn value(&self, _time: f64, out: &mut [f64]) {
+            out.fill(1.0);
         }
         fn phase(&self, _from: f64, _to: f64) -> u64 {
             0
         }
-        fn breakpoints(&self, _from: f64, _to: f64) -> Vec<f64> {
-            Vec::new()
-        }
+        fn breakpoints(&self, _from: f64, _to: f64, _out: &mut Vec<f64>) {}
     }
 
     fn run(
@@ -908,7 +1095,7 @@ mod tests {
         step: f64,
     ) -> Result<Vec<Event>, String> {
         let mut stepper = PwaStepper::new(settings)?;
-        let mut mode = mode_at(system, 0, x, &Constant.value(from), 0)?;
+        let mut mode = mode_at(system, 0, x, &[1.0], 0)?;
         let mut events = Vec::new();
         let mut t = from;
         while t < to - 1e-12 {
@@ -1002,7 +1189,7 @@ mod tests {
             s: DMatrix::zeros(1, 1),
             h: DMatrix::from_row_slice(1, 2, &[1.0, 0.0]),
         };
-        let w = Constant.value(0.0);
+        let w = [1.0];
         // on the surface, moving up (mode 1 dynamics: x' = 1): set; moving down: clear
         assert_eq!(mode_at(&system, 0, &[0.0], &w, 1).unwrap(), 1);
         assert_eq!(mode_at(&system, 0, &[0.0], &w, 0).unwrap(), 0);

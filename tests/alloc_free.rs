@@ -73,8 +73,9 @@ fn of_causality(info: &ModelInfo, causality: Causality) -> Vec<fmi2ValueReferenc
 }
 
 /// Allocations over `STEPS` communication points of one FMU at a fixed step, inputs changing
-/// every step, after one warm-up point; with input and output derivatives when `ramps`.
-fn allocations_per_run(info: &'static ModelInfo, step: f64, ramps: bool) -> usize {
+/// every step, after one warm-up point; with input and output derivatives when `ramps`; the
+/// Boolean parameters `switched_on` set true before initialization.
+fn allocations_per_run(info: &'static ModelInfo, step: f64, ramps: bool, switched_on: &[&str]) -> usize {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let name = CString::new("alloc").unwrap();
     let guid = CString::new(info.guid).unwrap();
@@ -98,7 +99,23 @@ fn allocations_per_run(info: &'static ModelInfo, step: f64, ramps: bool) -> usiz
             let vr = fmi2ValueReference::try_from(bump_time).unwrap();
             assert_eq!(fmi2SetReal(c, &vr, 1, &1e5), fmi2OK);
         }
+        for name in switched_on {
+            let index = info.variables.iter().position(|v| v.name == *name).expect("a Boolean parameter");
+            let vr = fmi2ValueReference::try_from(index).unwrap();
+            assert_eq!(fmi2SetBoolean(c, &vr, 1, &1), fmi2OK, "{name}");
+        }
         assert_eq!(fmi2ExitInitializationMode(c), fmi2OK);
+        // The outputs that have a first derivative (the honest vehicle gives none for its forces,
+        // which jump at a switch): those whose derivative the FMU gives at the start.
+        let rated: Vec<fmi2ValueReference> = outputs
+            .iter()
+            .copied()
+            .filter(|vr| {
+                let mut rate = 0.0;
+                fmi2GetRealOutputDerivatives(c, vr, 1, &1, &mut rate) == fmi2OK
+            })
+            .collect();
+        assert!(!ramps || !rated.is_empty(), "{}: no output derivative", info.model_identifier);
         let mut point = |k: usize| {
             let t = k as f64 * step;
             for (i, (v, r)) in values.iter_mut().zip(rates.iter_mut()).enumerate() {
@@ -117,8 +134,8 @@ fn allocations_per_run(info: &'static ModelInfo, step: f64, ramps: bool) -> usiz
             if ramps {
                 let status = fmi2GetRealOutputDerivatives(
                     c,
-                    outputs.as_ptr(),
-                    outputs.len(),
+                    rated.as_ptr(),
+                    rated.len(),
                     orders_out.as_ptr(),
                     read_rates.as_mut_ptr(),
                 );
@@ -153,12 +170,27 @@ fn a_communication_point_of_every_fmu_allocates_nothing() {
     for entry in MODELS {
         let info = entry.info;
         for ramps in [false, true] {
-            let count = allocations_per_run(info, info.default_step, ramps);
+            let count = allocations_per_run(info, info.default_step, ramps, &[]);
             assert_eq!(
                 count, 0,
                 "{} (input derivatives: {ramps}): {count} allocations in {STEPS} steps",
                 info.model_identifier
             );
+        }
+    }
+}
+
+#[test]
+fn a_communication_point_of_the_honest_vehicle_without_a_switch_allocates_nothing() {
+    // The piecewise-affine stepping (src/pwa.rs) with every surface far away: the inputs are
+    // millinewtons, no tyre lifts off, no stop is reached, no actuator saturates.
+    let info = &halfcar_fmu::generated::halfcar::INFO;
+    let surfaces = ["unilateral_tyres", "travel_limits", "actuator_saturation"];
+    let every_option = ["unilateral_tyres", "travel_limits", "actuator_saturation", "actuator_lag"];
+    for options in [&surfaces[..], &every_option[..]] {
+        for ramps in [false, true] {
+            let count = allocations_per_run(info, 1e-3, ramps, options);
+            assert_eq!(count, 0, "{options:?} (input derivatives: {ramps}): {count} allocations in {STEPS} steps");
         }
     }
 }

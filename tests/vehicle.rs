@@ -8,7 +8,7 @@ use halfcar_fmu::halfcar::physical::{PhysicalHalfCar, Surface, TyreContact, Vehi
 use halfcar_fmu::halfcar::{HalfCarModel, HalfCarParameters, RoadBump};
 use halfcar_fmu::model::Model;
 use halfcar_fmu::pwa::{AffineDynamics, Event, Exosystem, Mode, PiecewiseAffine, PwaSettings, PwaStepper};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 use serde_json::Value;
 use std::collections::HashMap;
 
@@ -298,15 +298,13 @@ impl PiecewiseAffine for Relay {
 struct One;
 
 impl Exosystem for One {
-    fn value(&self, _time: f64) -> DVector<f64> {
-        DVector::from_element(1, 1.0)
+    fn value(&self, _time: f64, out: &mut [f64]) {
+        out.fill(1.0);
     }
     fn phase(&self, _from: f64, _to: f64) -> u64 {
         0
     }
-    fn breakpoints(&self, _from: f64, _to: f64) -> Vec<f64> {
-        Vec::new()
-    }
+    fn breakpoints(&self, _from: f64, _to: f64, _out: &mut Vec<f64>) {}
 }
 
 #[test]

@@ -29,7 +29,7 @@ use crate::fmi2::variables::Values;
 use crate::generated::blocks::OutputLimits;
 use crate::model::Model;
 use crate::pwa::{AffineDynamics, Event, Exosystem, Mode, PiecewiseAffine, PwaSettings, PwaStepper};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 use std::fmt::Write as _;
 
 /// `anti_windup` values: plain saturation, back-calculation, conditional integration, the
@@ -283,23 +283,23 @@ struct Ramps<'a> {
 }
 
 impl Exosystem for Ramps<'_> {
-    fn value(&self, time: f64) -> DVector<f64> {
+    fn value(&self, time: f64, out: &mut [f64]) {
         let k = self.m.len();
         let dt = time - self.time;
-        DVector::from_fn(2 * k + 1, |i, _| match i {
-            i if i < k => self.m[i] + self.rates[i] * dt,
-            i if i < 2 * k => self.rates[i - k],
-            _ => 1.0,
-        })
+        for (i, slot) in out.iter_mut().enumerate() {
+            *slot = match i {
+                i if i < k => self.m[i] + self.rates[i] * dt,
+                i if i < 2 * k => self.rates[i - k],
+                _ => 1.0,
+            };
+        }
     }
 
     fn phase(&self, _from: f64, _to: f64) -> u64 {
         0
     }
 
-    fn breakpoints(&self, _from: f64, _to: f64) -> Vec<f64> {
-        Vec::new()
-    }
+    fn breakpoints(&self, _from: f64, _to: f64, _out: &mut Vec<f64>) {}
 }
 
 /// A limited controller, ready to step.

@@ -9,7 +9,7 @@
 //! state, so valuesOfContinuousStatesChanged stays false.
 
 use super::parameters::state::{self, COUNT};
-use super::physical::{PhysicalHalfCar, Surface, VehicleInputs};
+use super::physical::{PhysicalHalfCar, Surface, VehicleInputs, MAX_STATES};
 use crate::fmi2::variables::Values;
 use crate::generated::halfcar as vr;
 use crate::model::DiscreteUpdate;
@@ -85,10 +85,9 @@ impl HonestModel {
             return;
         }
         out.fill(0.0);
-        if let Ok(rate) = self.car.derivatives(time, &states[..n], &inputs(time, values), self.car.mode()) {
-            for (slot, r) in out.iter_mut().zip(rate) {
-                *slot = r;
-            }
+        if let Some(out) = out.get_mut(..n) {
+            // a refusal (a wrong number of states) leaves the zeros
+            let _ = self.car.derivatives_into(time, &states[..n], &inputs(time, values), self.car.mode(), out);
         }
     }
 
@@ -126,7 +125,9 @@ impl HonestModel {
     pub fn output_derivative(&self, time: f64, values: &Values, output: usize) -> Option<f64> {
         let u = inputs(time, values);
         let mode = self.car.mode_now(time, &u).ok()?;
-        let dx = self.car.derivatives(time, self.car.states(), &u, mode).ok()?;
+        let n = self.car.states().len();
+        let mut dx = [0.0; MAX_STATES];
+        self.car.derivatives_into(time, self.car.states(), &u, mode, dx.get_mut(..n)?).ok()?;
         let (b1, b2) = (self.b1, self.b2);
         let road = self.car.road_rate(time, &u);
         use state::*;

@@ -25,7 +25,7 @@
 use crate::generated::blocks::VehicleParameters;
 use crate::halfcar::parameters::state::*;
 use crate::halfcar::{HalfCarMatrices, HalfCarParameters, RoadBump};
-use crate::pwa::{self, AffineDynamics, Event, Exosystem, Mode, PiecewiseAffine, PwaSettings, PwaStepper};
+use crate::pwa::{self, AffineDynamics, Event, Exosystem, Mode, PiecewiseAffine, PwaSettings, PwaStepper, SparseRows};
 use nalgebra::{DMatrix, DVector};
 
 /// Exosystem layout (the linear plant's): w = [u1, u2, road_front, road_rear, 1, cos_f, sin_f,
@@ -37,6 +37,8 @@ const W_ONE: usize = 4;
 const W_COS_F: usize = 5;
 const W_COS_R: usize = 7;
 const W_RATES: usize = 9;
+/// The most states of the vehicle: the plant's and the actuator lag's.
+pub const MAX_STATES: usize = COUNT + 2;
 
 /// The published data and the defaults derived from them, shared with the interface declaration.
 pub use crate::interface::vehicle::{
@@ -302,6 +304,8 @@ struct VehicleSystem {
     states: usize,
     /// The indicator rows of the four phases (which wheels are on the bump).
     rows: Vec<DMatrix<f64>>,
+    /// The same by their non-zero entries.
+    sparse_rows: Vec<SparseRows>,
 }
 
 impl VehicleSystem {
@@ -349,8 +353,10 @@ impl VehicleSystem {
             surfaces,
             states,
             rows: Vec::new(),
+            sparse_rows: Vec::new(),
         };
         system.rows = (0..4).map(|phase| system.build_indicator_rows(phase)).collect();
+        system.sparse_rows = system.rows.iter().map(SparseRows::new).collect();
         Ok(system)
     }
 
@@ -575,7 +581,24 @@ struct VehicleExosystem<'a> {
 }
 
 impl Exosystem for VehicleExosystem<'_> {
-    fn value(&self, time: f64) -> DVector<f64> {
+    fn value(&self, time: f64, out: &mut [f64]) {
+        out.copy_from_slice(&self.values(time));
+    }
+
+    fn phase(&self, from: f64, to: f64) -> u64 {
+        let middle = 0.5 * (from + to);
+        u64::from(self.bump.front.is_on_bump(middle)) | (u64::from(self.bump.rear.is_on_bump(middle)) << 1)
+    }
+
+    fn breakpoints(&self, from: f64, to: f64, out: &mut Vec<f64>) {
+        let (cuts, count) = self.bump.cuts(from, to);
+        out.extend_from_slice(&cuts[1..count - 1]);
+    }
+}
+
+impl VehicleExosystem<'_> {
+    /// w at `time` (the layout of [`EXO`]).
+    fn values(&self, time: f64) -> [f64; EXO] {
         let i = self.inputs;
         // a wheel off the bump does not feel its phase (its columns of G and h are zero there)
         let phase = |wheel: &crate::halfcar::BumpEncounter| {
@@ -589,7 +612,7 @@ impl Exosystem for VehicleExosystem<'_> {
         let (cos_r, sin_r) = phase(&self.bump.rear);
         // the inputs at `time`, on their ramps from the communication point
         let dt = time - i.time;
-        DVector::from_row_slice(&[
+        [
             i.force[0] + i.force_rate[0] * dt,
             i.force[1] + i.force_rate[1] * dt,
             i.road[0] + i.road_rate[0] * dt,
@@ -603,17 +626,17 @@ impl Exosystem for VehicleExosystem<'_> {
             i.force_rate[1],
             i.road_rate[0],
             i.road_rate[1],
-        ])
+        ]
     }
 
-    fn phase(&self, from: f64, to: f64) -> u64 {
-        let middle = 0.5 * (from + to);
-        u64::from(self.bump.front.is_on_bump(middle)) | (u64::from(self.bump.rear.is_on_bump(middle)) << 1)
-    }
-
-    fn breakpoints(&self, from: f64, to: f64) -> Vec<f64> {
-        let (cuts, count) = self.bump.cuts(from, to);
-        cuts[1..count - 1].to_vec()
+    /// [x; w] at `time` for the states `x` (at most [`MAX_STATES`]): the first `x.len() + EXO`
+    /// entries.
+    fn stacked(&self, time: f64, x: &[f64]) -> [f64; MAX_STATES + EXO] {
+        let mut z = [0.0; MAX_STATES + EXO];
+        let n = x.len().min(MAX_STATES);
+        z[..n].copy_from_slice(&x[..n]);
+        z[n..n + EXO].copy_from_slice(&self.values(time));
+        z
     }
 }
 
@@ -710,18 +733,20 @@ impl PhysicalHalfCar {
             return Ok(0);
         }
         let exo = self.exosystem(inputs);
-        let (phase, w) = (exo.phase(time, time), exo.value(time));
-        let rows = self.system.rows.get(phase as usize).ok_or("no such phase")?;
-        let (x, n) = (&self.states, self.states.len());
-        let g: Vec<f64> = rows
-            .row_iter()
-            .map(|h| (0..n).map(|i| h[i] * x[i]).sum::<f64>() + (0..EXO).map(|i| h[n + i] * w[i]).sum::<f64>())
-            .collect();
-        if g.contains(&0.0) {
-            // on a surface: the side follows the derivative (the full sign rule)
-            return pwa::mode_at(&self.system, phase, &self.states, &w, self.mode);
+        let phase = exo.phase(time, time);
+        let rows = self.system.sparse_rows.get(phase as usize).ok_or("no such phase")?;
+        let n = self.states.len();
+        let z = exo.stacked(time, &self.states);
+        let mut mode = 0;
+        for j in 0..rows.rows() {
+            let g = rows.row_dot(j, &z[..n + EXO]);
+            if g == 0.0 {
+                // on a surface: the side follows the derivative (the full sign rule)
+                return pwa::mode_at(&self.system, phase, &self.states, &z[n..n + EXO], self.mode);
+            }
+            mode |= u64::from(g > 0.0) << j;
         }
-        Ok(g.iter().enumerate().fold(0, |mode, (j, v)| mode | (u64::from(*v > 0.0) << j)))
+        Ok(mode)
     }
 
     /// One indicator per surface of [`Surface::ALL`] (the FMU's fixed layout): g of an enabled
@@ -755,13 +780,15 @@ impl PhysicalHalfCar {
     pub fn step(&mut self, time: f64, step: f64, inputs: &VehicleInputs) -> Result<&[Event], String> {
         inputs.validate()?;
         let exo = VehicleExosystem { bump: &self.bump, inputs };
-        let mut events = Vec::new();
-        let mut x = self.states.clone();
-        let mut mode = self.mode;
-        self.stepper.step(&self.system, &exo, time, step, &mut x, &mut mode, &mut events)?;
-        self.states = x;
-        self.mode = mode;
+        let mut events = std::mem::take(&mut self.events);
+        let before = events.len();
+        let result = self.stepper.step(&self.system, &exo, time, step, &mut self.states, &mut self.mode, &mut events);
+        if result.is_ok() {
+            // the switches of this step only
+            events.drain(..before);
+        }
         self.events = events;
+        result?;
         Ok(&self.events)
     }
 
@@ -773,13 +800,34 @@ impl PhysicalHalfCar {
         inputs: &VehicleInputs,
         mode: Mode,
     ) -> Result<Vec<f64>, String> {
-        if states.len() != self.states.len() {
-            return Err(format!("{} states given, the vehicle has {}", states.len(), self.states.len()));
+        let mut rate = vec![0.0; self.states.len()];
+        self.derivatives_into(time, states, inputs, mode, &mut rate)?;
+        Ok(rate)
+    }
+
+    /// [`PhysicalHalfCar::derivatives`] into `out` (as many as the states), without allocating
+    /// once the mode has been met by a step.
+    pub fn derivatives_into(
+        &self,
+        time: f64,
+        states: &[f64],
+        inputs: &VehicleInputs,
+        mode: Mode,
+        out: &mut [f64],
+    ) -> Result<(), String> {
+        let n = self.states.len();
+        if states.len() != n || out.len() != n {
+            return Err(format!("{} states given, the vehicle has {n}", states.len()));
         }
         let exo = self.exosystem(inputs);
-        let d = self.system.dynamics(mode, exo.phase(time, time));
-        let rate = &d.a * DVector::from_column_slice(states) + &d.g * exo.value(time);
-        Ok(rate.iter().copied().collect())
+        let phase = exo.phase(time, time);
+        let z = exo.stacked(time, states);
+        if !self.stepper.cached_rate(mode, phase, &z[..n + EXO], out) {
+            let d = self.system.dynamics(mode, phase);
+            let rate = &d.a * DVector::from_column_slice(states) + &d.g * DVector::from_column_slice(&z[n..n + EXO]);
+            out.copy_from_slice(rate.as_slice());
+        }
+        Ok(())
     }
 
     /// One event indicator per surface (`surfaces()` order); a sign change is a mode change.
@@ -789,14 +837,14 @@ impl PhysicalHalfCar {
         }
         let exo = self.exosystem(inputs);
         let phase = exo.phase(time, time);
-        let g = pwa::indicators(&self.system, phase, states, &exo.value(time));
+        let g = pwa::indicators(&self.system, phase, states, &exo.values(time));
         Ok(g.iter().copied().collect())
     }
 
     /// The mode update at an event: the sign rule of `crate::pwa` at the current states.
     pub fn update_mode(&mut self, time: f64, inputs: &VehicleInputs) -> Result<Vec<Event>, String> {
         let exo = self.exosystem(inputs);
-        let new = pwa::mode_at(&self.system, exo.phase(time, time), &self.states, &exo.value(time), self.mode)?;
+        let new = pwa::mode_at(&self.system, exo.phase(time, time), &self.states, &exo.values(time), self.mode)?;
         let events = (0..self.system.surfaces.len())
             .filter(|j| (self.mode ^ new) >> j & 1 == 1)
             .map(|surface| Event { time, surface, entered: new >> surface & 1 == 1 })
@@ -814,7 +862,7 @@ impl PhysicalHalfCar {
     pub fn observe_in(&self, time: f64, inputs: &VehicleInputs, mode: Mode) -> Observation {
         let (s, p, x) = (&self.system, &self.system.p, &self.states);
         let exo = self.exosystem(inputs);
-        let w = exo.value(time);
+        let w = exo.values(time);
         let road = [self.bump.front.height_at(time) + w[W_ROAD], self.bump.rear.height_at(time) + w[W_ROAD + 1]];
         let contact = [!s.airborne(mode, 0), !s.airborne(mode, 1)];
         let tyre_force = [
