@@ -206,13 +206,23 @@ impl Model for HalfCarModel {
         values.set_real(vr::BUMP_STOP_FORCE_REAR, 0.0);
         // The nominal of each state in each road segment: its peak in the open-loop response to
         // the bump (response.rs), so that the nominals change at every bump event (reported by
-        // fmi2NewDiscreteStates, which makes importers restart their integrator there).
+        // fmi2NewDiscreteStates, which makes importers restart their integrator there). Before
+        // the bump, where the car is at rest, its peak over the whole run: an importer that reads
+        // the nominals once, when it sets up its integrator, keeps those absolute tolerances
+        // (CVODE's CVodeReInit keeps the tolerances of CVodeSVtolerances, and fmusim and fmpy
+        // re-read the nominals into their own copy only).
         let segments = response::bump_response_peaks(matrices.system.a(), &matrices.e, &road, NOMINAL_TAIL);
         let largest = segments.largest(COUNT);
         let nominals = segments
             .peaks
             .iter()
-            .map(|peaks| std::array::from_fn(|i| response::nominal_from_peak(peaks[i], largest)))
+            .enumerate()
+            .map(|(segment, peaks)| {
+                std::array::from_fn(|i| {
+                    let peak = if segment == 0 { segments.overall(i) } else { peaks[i] };
+                    response::nominal_from_peak(peak, largest)
+                })
+            })
             .collect();
         self.plant = Some(Plant {
             matrices,
@@ -317,7 +327,8 @@ impl Model for HalfCarModel {
     }
 
     /// The peak of each state in the open-loop response to the bump over the road segment that
-    /// `time` lies in (1 before the bump, where the car is at rest); 1 for the actuator lag's states.
+    /// `time` lies in (its peak over the whole run before the bump, where the car is at rest); 1
+    /// for the actuator lag's states.
     fn nominals(&self, time: f64, nominals: &mut [f64]) {
         nominals.fill(1.0);
         if let Some(row) = self.plant.as_ref().and_then(|p| p.nominals.get(p.segments.segment(time))) {

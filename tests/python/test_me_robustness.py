@@ -108,10 +108,13 @@ def test_an_integrator_restarted_only_when_the_fmu_asks_still_sees_the_bump(rtol
         error = peak_error(time, values[:, i], ref["time"], ref[name])
         print(f"fmusim-like CVode rtol {rtol:g}: {name} peak {np.max(np.abs(values[:, i])):.4g}, "
               f"max error {error:.2e} of the reference peak")
-        # CVode's own error at rtol, measured on the plant with its ten states (the honest vehicle's
-        # actuator lag adds two, 0 with the option off): 2.3e-2 (x_b) at 1e-4, 1.4e-3 (phi) at 1e-6;
-        # an integrator that steps over the bump gives 1 (x_b = 0 throughout)
-        assert error < (0.05 if rtol > 1e-5 else 3e-3), (name, error)
+        # CVode keeps the absolute tolerances it was set up with (CVodeReInit does not re-read them):
+        # rtol x the nominals at the start, the peaks of the run (x_b 6.16 mm), so its error follows
+        # rtol: 9.6e-4 (x_b), 7.7e-4 (phi) at 1e-4; 1.2e-5, 1.5e-5 at 1e-6. Nominals of 1 at the start
+        # (atol 1e-4 m on a 6 mm peak) give 8.7e-4 .. 2.5e-2 for rtol 0.9e-4 .. 2e-4, erratic in
+        # rtol (the two constant-zero lag states scale CVode's RMS error norm by sqrt(8/10), the
+        # same as rtol x 1.118 on 8 states); an integrator that steps over the bump gives 1
+        assert error < (3e-3 if rtol > 1e-5 else 1e-4), (name, error)
 
 
 def test_the_plant_reports_changed_nominals_at_every_bump_event_and_not_otherwise():
@@ -128,7 +131,8 @@ def test_the_plant_reports_changed_nominals_at_every_bump_event_and_not_otherwis
         model.exitInitializationMode()
         _, _, changed, values_changed, defined, t_next = model.newDiscreteStates()
         model.getNominalsOfContinuousStates(nominals, n)
-        assert not changed and not values_changed and list(nominals) == [1.0] * n, "at rest before the bump: 1"
+        at_rest = list(nominals)
+        assert changed and not values_changed, "the change from FMI's default nominal 1"
         seen = []
         while defined:
             model.enterEventMode()
@@ -139,9 +143,17 @@ def test_the_plant_reports_changed_nominals_at_every_bump_event_and_not_otherwis
             seen.append((changed, list(nominals)))
             t_next = t_next_new
         assert [c for c, _ in seen] == [True] * BUMP_EVENTS
+        # at rest before the bump each state's nominal is its peak over the whole run: the largest
+        # of the segments' (an importer that reads the nominals only once gets tolerances on the
+        # scale of the response); the lag states, 0 without the lag, keep 1
+        for i in range(n):
+            largest = max(nom[i] for _, nom in seen)
+            assert abs(at_rest[i] - largest) <= 1e-12 * largest, (i, at_rest[i], largest)
+        assert at_rest[8:] == [1.0, 1.0], at_rest
         x_b = [i for i, u in enumerate(md.derivatives) if u.variable.derivative.name == "x_b"][0]
         # on the bump the body's heave scale is millimetres (peak 6.16 mm over the whole run)
         assert all(1e-4 < nom[x_b] < 1e-2 for _, nom in seen), [nom[x_b] for _, nom in seen]
+        assert abs(at_rest[x_b] - 6.16e-3) < 0.01e-3, at_rest[x_b]
         # the event iteration converges: a second call at the same time changes nothing
         _, _, changed, *_ = model.newDiscreteStates()
         assert not changed
