@@ -25,7 +25,23 @@
 //!
 //! (Where ||F|| tau <= 2 the direct series of e^{|F| tau} is used too, and the smaller bound
 //! kept.) Unlike |h_j F^2| e^{|F| tau}, K_j does not grow with the stiffness of decaying modes,
-//! so a step far from every surface is certified at once.
+//! so a step far from every surface is certified at once: every step first tries the whole step
+//! with M_j = K_j |z(a)|, and a cheaper sufficient form of the same bound, p(a) - |p'(a)| tau -
+//! M_j tau^2/2 >= 0, before anything else.
+//!
+//! **Stiff modes.** K_j |z| adds the terms of h_j F^2 z in absolute value: where they cancel (a
+//! badly scaled or non-normal mode, a controller's fast decoupler) M_j is orders of magnitude
+//! above |p''|. Two more bounds, each valid, are kept where smaller. Taylor from both ends, with p''
+//! and p''' exact at a and b (the rows h_j F^2, h_j F^3) and K4_j the K_j of h_j F^4:
+//!
+//! ```text
+//! |p''(s)| <= max over e in {a, b} of (|p''(e)| + |p'''(e)| w/2)  +  K4_j |z(a)| w^2/8
+//! ```
+//!
+//! (each expansion grows away from its end, so the smaller of the two is at most its value at
+//! w/2): the cancelled terms now enter only through w^2, which bisection shrinks. And K_j in a
+//! basis y = T^-1 z that separates the modes e^{F tau/16} annihilates (`fast_basis`), where a
+//! state on the slow invariant subspace has no fast coordinate.
 //!
 //! An interval on which that lower bound stays >= 0 is certified free of crossings of surface j.
 //! An interval that is neither certified nor ends on the other side is bisected (the halves'
@@ -36,9 +52,11 @@
 //! bracket no wider than `time_tolerance`, and the switch happens at the bracket's far end (just
 //! after the crossing), from which the exact step restarts in the new mode.
 //!
-//! Guarantee (up to the rounding of g in floating point): no crossing inside a step is missed,
-//! single or double, except a pair closer together than `time_tolerance` (an excursion beyond the
-//! surface of at most M_j tol^2 / 8).
+//! Guarantee (up to the rounding of g in floating point, and of the exact p'', p''' and T^-1 T,
+//! covered by a relative margin): no crossing inside a step is missed, single or double, except a
+//! pair closer together than `time_tolerance` (an excursion beyond the surface of at most
+//! M_j tol^2 / 8). Every bound is an upper bound of |p''| over the interval it is used on;
+//! they differ only in how many intervals the search examines.
 //!
 //! **The mode at a point** is the sign pattern: bit j is set where g_j > 0; where g_j = 0
 //! exactly, where its derivative (in the current mode) is > 0; where both vanish the bit keeps its
@@ -76,6 +94,13 @@ const BOUND_MARGIN: f64 = 1e-9;
 /// Most pieces the curvature bound K splits a step into (beyond, the pieces get longer and the
 /// bound looser, never wrong).
 const MAX_BOUND_PIECES: f64 = 4096.0;
+/// ||F|| tau beyond which a mode's curvature bound is also taken in its fast basis.
+const STIFF_REACH: f64 = 64.0;
+/// The fast modes are those that e^{F tau / FAST_FRACTION} shrinks below FAST_DECAY (relative).
+const FAST_FRACTION: f64 = 16.0;
+const FAST_DECAY: f64 = 1e-6;
+/// Relative rounding allowed for T^-1 T = I in the fast basis's bound (n ulps and more).
+const BASIS_ROUNDING: f64 = 1e-12;
 
 /// One mode's dynamics: x' = a x + g w, w' = s w.
 #[derive(Clone, Debug, PartialEq)]
@@ -123,45 +148,58 @@ fn value_of<E: Exosystem + ?Sized>(exo: &E, time: f64, m: usize) -> DVector<f64>
 /// The rows of a matrix by their non-zero entries: `out = M z` at the cost of those entries.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SparseRows {
-    /// Row r is `entries[start[r]..start[r + 1]]`, in column order.
-    start: Vec<usize>,
-    entries: Vec<(usize, f64)>,
+    /// Row r is entries `ends[r - 1]..ends[r]` (from 0 for r = 0) of `index` and `values`, in
+    /// column order.
+    ends: Vec<usize>,
+    index: Vec<usize>,
+    values: Vec<f64>,
     columns: usize,
 }
 
 impl SparseRows {
     pub fn new(m: &DMatrix<f64>) -> SparseRows {
-        let mut start = vec![0];
-        let mut entries = Vec::new();
+        let (mut ends, mut index, mut values) = (Vec::new(), Vec::new(), Vec::new());
         for row in m.row_iter() {
-            entries.extend(row.iter().enumerate().filter(|(_, v)| **v != 0.0).map(|(j, v)| (j, *v)));
-            start.push(entries.len());
+            for (j, v) in row.iter().enumerate().filter(|(_, v)| **v != 0.0) {
+                index.push(j);
+                values.push(*v);
+            }
+            ends.push(index.len());
         }
-        SparseRows { start, entries, columns: m.ncols() }
+        SparseRows { ends, index, values, columns: m.ncols() }
     }
 
     pub fn rows(&self) -> usize {
-        self.start.len() - 1
+        self.ends.len()
     }
 
-    /// Row `r` times z, the terms summed in column order (the dense product's sums less its
-    /// zero terms). `z` must have the matrix's number of columns.
-    #[inline]
-    pub fn row_dot(&self, r: usize, z: &[f64]) -> f64 {
-        let (from, to) = (self.start[r], self.start[r + 1]);
+    /// The terms of entries `from..to` summed in column order (the dense product's sums less its
+    /// zero terms); an index beyond `z` counts as a zero.
+    #[inline(always)]
+    fn sum(&self, from: usize, to: usize, z: &[f64]) -> f64 {
+        let (Some(index), Some(values)) = (self.index.get(from..to), self.values.get(from..to)) else { return 0.0 };
         let mut sum = 0.0;
-        for (j, v) in &self.entries[from..to] {
-            sum += v * z[*j];
+        for (j, v) in index.iter().zip(values) {
+            sum += v * z.get(*j).copied().unwrap_or(0.0);
         }
         sum
+    }
+
+    /// Row `r` times z (`z` has the matrix's number of columns).
+    #[inline]
+    pub fn row_dot(&self, r: usize, z: &[f64]) -> f64 {
+        let from = if r == 0 { 0 } else { self.ends[r - 1] };
+        self.sum(from, self.ends[r], z)
     }
 
     /// `out = M z` (the first `out.len()` rows).
     #[inline]
     pub fn apply(&self, z: &[f64], out: &mut [f64]) {
         debug_assert_eq!(z.len(), self.columns);
-        for (r, slot) in out.iter_mut().enumerate().take(self.rows()) {
-            *slot = self.row_dot(r, z);
+        let mut from = 0;
+        for (slot, to) in out.iter_mut().zip(&self.ends) {
+            *slot = self.sum(from, *to, z);
+            from = *to;
         }
     }
 }
@@ -217,6 +255,10 @@ struct ModeData {
     rhs: DMatrix<f64>,
     /// h F^2.
     hf2: DMatrix<f64>,
+    /// [h F^2; h F^3]: p'' and p''' of every surface in one product.
+    hf23: DMatrix<f64>,
+    /// h F^4.
+    hf4: DMatrix<f64>,
     /// |h F^2|, entrywise.
     hf2_abs: DMatrix<f64>,
     /// |F|, entrywise.
@@ -235,6 +277,20 @@ struct Transition {
 #[derive(Debug)]
 struct CurvatureBound {
     tau: f64,
+    rows: DMatrix<f64>,
+    /// K_4 = max_i |h F^4 e^{F s_i}| e^{|F| d}: |p''''| <= K_4 |z(a)| (module docs, "Stiff modes").
+    rows4: DMatrix<f64>,
+    /// The same bound in a basis that separates the fast modes, where F has any.
+    basis: Option<FastBasis>,
+}
+
+/// A basis T of the augmented state that separates the fast decaying modes of a stiff F from the
+/// others, for the curvature bound (module docs, "Stiff modes"): y = T^-1 z.
+#[derive(Debug)]
+struct FastBasis {
+    /// T^-1.
+    t_inv: DMatrix<f64>,
+    /// K_y = max_i |h T F_y^2 e^{F_y s_i}| e^{|F_y| d}, F_y = T^-1 F T.
     rows: DMatrix<f64>,
 }
 
@@ -351,8 +407,13 @@ fn certified_free(mode: Mode, a: &[f64], b: &[f64], bound: &[f64], width: f64) -
     (0..k).all(|j| {
         let on = bit(mode, j);
         let sigma = if on { 1.0 } else { -1.0 };
-        positive(b[j], b[k + j], on) == on
-            && lower_bound(sigma * a[j], sigma * a[k + j], sigma * b[j], sigma * b[k + j], bound[j], width) >= 0.0
+        let (p0, d0, p1, d1, m) = (sigma * a[j], sigma * a[k + j], sigma * b[j], sigma * b[k + j], bound[j]);
+        // p(s) >= p0 - |p'(0)| s - m s^2 / 2 >= 0 on [0, width] (the first parabola of
+        // `lower_bound`, weakened): the common case of a surface far away, without the rest
+        if p0 > 0.0 && p1 > 0.0 && p0 - d0.abs() * width - 0.5 * m * width * width >= 0.0 {
+            return true;
+        }
+        positive(b[j], b[k + j], on) == on && lower_bound(p0, d0, p1, d1, m, width) >= 0.0
     })
 }
 
@@ -427,6 +488,8 @@ impl ModeData {
                 hd: empty.clone(),
                 rhs,
                 hf2: empty.clone(),
+                hf23: empty.clone(),
+                hf4: empty.clone(),
                 hf2_abs: empty.clone(),
                 f_abs: empty,
                 f_norm: 0.0,
@@ -443,13 +506,18 @@ impl ModeData {
         let hf = &h * &f;
         let hf2 = &hf * &f;
         let hf2_abs = hf2.abs();
+        let hf3 = &hf2 * &f;
+        let hf4 = &hf3 * &f;
+        let mut hf23 = DMatrix::zeros(2 * k, n + m);
+        hf23.rows_mut(0, k).copy_from(&hf2);
+        hf23.rows_mut(k, k).copy_from(&hf3);
         let mut hd = DMatrix::zeros(2 * k, n + m);
         hd.rows_mut(0, k).copy_from(&h);
         hd.rows_mut(k, k).copy_from(&hf);
         let f_abs = f.abs();
         let f_norm = f_abs.row_iter().map(|row| row.sum()).fold(0.0, f64::max);
         let sides = SparseRows::new(&hd);
-        Ok(ModeData { dynamics, f, h, hd, sides, rhs, hf2, hf2_abs, f_abs, f_norm })
+        Ok(ModeData { dynamics, f, h, hd, sides, rhs, hf2, hf23, hf4, hf2_abs, f_abs, f_norm })
     }
 
     /// M_j over [0, s] from |z(0)| by the series of e^{|F| s}, with its tail bounded in norm.
@@ -471,9 +539,40 @@ impl ModeData {
         &self.hf2_abs * sum
     }
 
-    /// M over an interval of length `width` (at most the curvature bound's) starting at z: K |z|.
+    /// M over an interval of length `width` (at most the curvature bound's) starting at z: K |z|,
+    /// or K_y |T^-1 z| where that is smaller (plus the rounding of T^-1 T = I, relative to K |z|).
     fn bound_over(&self, curvature: &CurvatureBound, z: &DVector<f64>) -> DVector<f64> {
-        &curvature.rows * z.abs()
+        let mut bound = &curvature.rows * z.abs();
+        if let Some(basis) = &curvature.basis {
+            let in_basis = &basis.rows * (&basis.t_inv * z).abs();
+            bound.zip_apply(&in_basis, |m, b| *m = m.min(b + BASIS_ROUNDING * *m));
+        }
+        bound
+    }
+
+    /// `bound` lowered to the Taylor bound of p'' from both ends of an interval of length `width`
+    /// (module docs, "Stiff modes"): |p''(s)| <= max over the ends of |p''| + |p'''| width/2, plus
+    /// K_4 |z(a)| width^2/8 (and the rounding of the exact p'', p''', relative to `bound`).
+    fn taylor(
+        &self,
+        curvature: &CurvatureBound,
+        bound: &mut DVector<f64>,
+        a: &DVector<f64>,
+        b: &DVector<f64>,
+        width: f64,
+    ) {
+        let k = bound.len();
+        let (ends_a, ends_b) = (&self.hf23 * a, &self.hf23 * b);
+        let remainder = &curvature.rows4 * a.abs();
+        for j in 0..k {
+            let end = |e: &DVector<f64>| e[j].abs() + e[k + j].abs() * 0.5 * width;
+            let taylor = end(&ends_a).max(end(&ends_b)) + remainder[j] * 0.125 * width * width;
+            let taylor = taylor * (1.0 + BOUND_MARGIN) + BASIS_ROUNDING * bound[j];
+            // a NaN (an overflowing product) keeps the other bound
+            if taylor < bound[j] {
+                bound[j] = taylor;
+            }
+        }
     }
 
     /// The smaller of `bound` and the direct series bound over `width`, where that applies.
@@ -509,6 +608,77 @@ impl ModeData {
         self.sides.apply(z, sides.as_mut_slice());
         sides
     }
+}
+
+/// K = max_i |r e^{F s_i}| e^{|F| d} over the pieces [s_i, s_i + d] of [0, tau], ||F|| d <= 1/2
+/// where at most [`MAX_BOUND_PIECES`] pieces allow (module docs), for the rows r = `hf2` = h F^2:
+/// |h F^2 e^{F s} z| <= K |z| for 0 <= s <= tau.
+fn piecewise_bound(f: &DMatrix<f64>, hf2: &DMatrix<f64>, f_norm: f64, tau: f64) -> Result<DMatrix<f64>, String> {
+    let pieces = (2.0 * f_norm * tau).ceil().clamp(1.0, MAX_BOUND_PIECES);
+    let piece = tau / pieces;
+    let too_long = |why: String| format!("an interval of {tau:e} s is too long for the system's time scales: {why}");
+    let advance = expm(&(f * piece)).map_err(too_long)?;
+    let mut row = hf2.clone();
+    let mut largest = row.abs();
+    for _ in 1..pieces as usize {
+        row = &row * &advance;
+        largest.zip_apply(&row, |m, r| *m = m.max(r.abs()));
+    }
+    Ok((largest * expm(&(f.abs() * piece)).map_err(too_long)?) * (1.0 + BOUND_MARGIN))
+}
+
+/// The basis of a stiff F for the curvature bound (module docs, "Stiff modes"): (T^-1, F_y =
+/// T^-1 F T, h T), or None where F has no mode that e^{F tau / FAST_FRACTION} annihilates.
+///
+/// T = D U: D balances F by powers of two (Osborne's iteration, exact), U holds the left singular
+/// vectors of e^{D^-1 F D tau / FAST_FRACTION}, first those of singular value above FAST_DECAY
+/// times the largest (they span the image of the exponential: the slow modes), then the rest.
+fn fast_basis(f: &DMatrix<f64>, h: &DMatrix<f64>, tau: f64) -> Option<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>)> {
+    let n = f.nrows();
+    let mut d = vec![1.0f64; n];
+    let mut balanced = f.clone();
+    for _ in 0..32 {
+        let mut changed = false;
+        for i in 0..n {
+            let column: f64 = (0..n).filter(|j| *j != i).map(|j| balanced[(j, i)].abs()).sum();
+            let row: f64 = (0..n).filter(|j| *j != i).map(|j| balanced[(i, j)].abs()).sum();
+            if !(column > 0.0 && row > 0.0 && column.is_finite() && row.is_finite()) {
+                continue;
+            }
+            let scale = 2f64.powi(((row / column).log2() / 2.0).round() as i32);
+            if scale != 1.0 && column * scale + row / scale < 0.95 * (column + row) {
+                for j in 0..n {
+                    balanced[(j, i)] *= scale;
+                    balanced[(i, j)] /= scale;
+                }
+                d[i] *= scale;
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    let e = expm(&(&balanced * (tau / FAST_FRACTION))).ok()?;
+    let svd = e.svd(true, false);
+    let (u, sigma) = (svd.u?, svd.singular_values);
+    let top = sigma.max();
+    if !(top > 0.0 && top.is_finite()) {
+        return None;
+    }
+    let slow = |i: &usize| sigma[*i] > FAST_DECAY * top;
+    let order: Vec<usize> = (0..n).filter(slow).chain((0..n).filter(|i| !slow(i))).collect();
+    if (0..n).all(|i| slow(&i)) {
+        return None;
+    }
+    let t = DMatrix::from_fn(n, n, |r, c| d[r] * u[(r, order[c])]);
+    let t_inv = DMatrix::from_fn(n, n, |r, c| u[(c, order[r])] / d[c]);
+    let f_y = &t_inv * f * &t;
+    let h_t = h * &t;
+    if !(all_finite(f_y.as_slice()) && all_finite(h_t.as_slice())) {
+        return None;
+    }
+    Some((t_inv, f_y, h_t))
 }
 
 /// Indicator values g = H [x; w] (one per surface) in `phase`.
@@ -640,19 +810,18 @@ impl PwaStepper {
                 return Ok(bound);
             }
         }
-        let pieces = (2.0 * data.f_norm * tau).ceil().clamp(1.0, MAX_BOUND_PIECES);
-        let piece = tau / pieces;
-        let too_long =
-            |why: String| format!("an interval of {tau:e} s is too long for the system's time scales: {why}");
-        let advance = expm(&(&data.f * piece)).map_err(too_long)?;
-        let mut row = data.hf2.clone();
-        let mut largest = row.abs();
-        for _ in 1..pieces as usize {
-            row = &row * &advance;
-            largest.zip_apply(&row, |m, r| *m = m.max(r.abs()));
-        }
-        let rows = (largest * expm(&(&data.f_abs * piece)).map_err(too_long)?) * (1.0 + BOUND_MARGIN);
-        let bound = Arc::new(CurvatureBound { tau, rows });
+        let rows = piecewise_bound(&data.f, &data.hf2, data.f_norm, tau)?;
+        let basis = if data.f_norm * tau > STIFF_REACH {
+            fast_basis(&data.f, &data.h, tau).and_then(|(t_inv, f_y, h_t)| {
+                let f_norm = f_y.abs().row_iter().map(|row| row.sum()).fold(0.0, f64::max);
+                let rows = piecewise_bound(&f_y, &(h_t * &f_y * &f_y), f_norm, tau).ok()?;
+                Some(FastBasis { t_inv, rows })
+            })
+        } else {
+            None
+        };
+        let rows4 = piecewise_bound(&data.f, &data.hf4, data.f_norm, tau)?;
+        let bound = Arc::new(CurvatureBound { tau, rows, rows4, basis });
         self.bounds.retain_key((mode, phase));
         self.bounds.insert((mode, phase), bound.clone());
         Ok(bound)
@@ -895,6 +1064,7 @@ impl PwaStepper {
                 ));
             }
             let mut bound = data.bound_over(curvature, &a.z);
+            data.taylor(curvature, &mut bound, &a.z, &b.z, width);
             let sa = a_sides.take().unwrap_or_else(|| data.sides_at(a.z.as_slice()));
             let sb = data.sides_at(b.z.as_slice());
             let (ga, da) = (sa.rows(0, k), sa.rows(k, k));
