@@ -25,23 +25,22 @@
 //!
 //! (Where ||F|| tau <= 2 the direct series of e^{|F| tau} is used too, and the smaller bound
 //! kept.) Unlike |h_j F^2| e^{|F| tau}, K_j does not grow with the stiffness of decaying modes,
-//! so a step far from every surface is certified at once: every step first tries the whole step
-//! with M_j = K_j |z(a)|, and a cheaper sufficient form of the same bound, p(a) - |p'(a)| tau -
-//! M_j tau^2/2 >= 0, before anything else.
+//! so a step far from every surface is certified at once. Every step first tests
+//! p(a) > tau K1_j |z(a)| for every surface (K1_j, the K_j of the rows h_j F, bounds |p'| over the
+//! step), then the whole step with M_j = K_j |z(a)| (the weaker p(a) - |p'(a)| tau - M_j tau^2/2
+//! >= 0 first), and searches only where both fail.
 //!
 //! **Stiff modes.** K_j |z| adds the terms of h_j F^2 z in absolute value: where they cancel (a
 //! badly scaled or non-normal mode, a controller's fast decoupler) M_j is orders of magnitude
-//! above |p''|. Two more bounds, each valid, are kept where smaller. Taylor from both ends, with p''
-//! and p''' exact at a and b (the rows h_j F^2, h_j F^3) and K4_j the K_j of h_j F^4:
+//! above |p''|. In the search a second bound, also valid, is kept where smaller: Taylor from both
+//! ends, with p'' and p''' exact at a and b (the rows h_j F^2, h_j F^3) and K4_j the K_j of h_j F^4:
 //!
 //! ```text
 //! |p''(s)| <= max over e in {a, b} of (|p''(e)| + |p'''(e)| w/2)  +  K4_j |z(a)| w^2/8
 //! ```
 //!
 //! (each expansion grows away from its end, so the smaller of the two is at most its value at
-//! w/2): the cancelled terms now enter only through w^2, which bisection shrinks. And K_j in a
-//! basis y = T^-1 z that separates the modes e^{F tau/16} annihilates (`fast_basis`), where a
-//! state on the slow invariant subspace has no fast coordinate.
+//! w/2): the cancelled terms enter only through w^2, which bisection shrinks.
 //!
 //! An interval on which that lower bound stays >= 0 is certified free of crossings of surface j.
 //! An interval that is neither certified nor ends on the other side is bisected (the halves'
@@ -52,8 +51,8 @@
 //! bracket no wider than `time_tolerance`, and the switch happens at the bracket's far end (just
 //! after the crossing), from which the exact step restarts in the new mode.
 //!
-//! Guarantee (up to the rounding of g in floating point, and of the exact p'', p''' and T^-1 T,
-//! covered by a relative margin): no crossing inside a step is missed, single or double, except a
+//! Guarantee (up to the rounding of g in floating point, and of the exact p'', p''', covered by a
+//! relative margin of K |z(a)|): no crossing inside a step is missed, single or double, except a
 //! pair closer together than `time_tolerance` (an excursion beyond the surface of at most
 //! M_j tol^2 / 8). Every bound is an upper bound of |p''| over the interval it is used on;
 //! they differ only in how many intervals the search examines.
@@ -94,13 +93,9 @@ const BOUND_MARGIN: f64 = 1e-9;
 /// Most pieces the curvature bound K splits a step into (beyond, the pieces get longer and the
 /// bound looser, never wrong).
 const MAX_BOUND_PIECES: f64 = 4096.0;
-/// ||F|| tau beyond which a mode's curvature bound is also taken in its fast basis.
-const STIFF_REACH: f64 = 64.0;
-/// The fast modes are those that e^{F tau / FAST_FRACTION} shrinks below FAST_DECAY (relative).
-const FAST_FRACTION: f64 = 16.0;
-const FAST_DECAY: f64 = 1e-6;
-/// Relative rounding allowed for T^-1 T = I in the fast basis's bound (n ulps and more).
-const BASIS_ROUNDING: f64 = 1e-12;
+/// Rounding allowed for the exact p'', p''' of the Taylor bound, relative to K |z(a)| (the sum of
+/// the absolute terms of p'': n ulps of it and more).
+const PRODUCT_ROUNDING: f64 = 1e-12;
 
 /// One mode's dynamics: x' = a x + g w, w' = s w.
 #[derive(Clone, Debug, PartialEq)]
@@ -253,6 +248,8 @@ struct ModeData {
     sides: SparseRows,
     /// [A | G]: dx/dt = [A | G] [x; w].
     rhs: DMatrix<f64>,
+    /// h F.
+    hf: DMatrix<f64>,
     /// h F^2.
     hf2: DMatrix<f64>,
     /// [h F^2; h F^3]: p'' and p''' of every surface in one product.
@@ -280,18 +277,8 @@ struct CurvatureBound {
     rows: DMatrix<f64>,
     /// K_4 = max_i |h F^4 e^{F s_i}| e^{|F| d}: |p''''| <= K_4 |z(a)| (module docs, "Stiff modes").
     rows4: DMatrix<f64>,
-    /// The same bound in a basis that separates the fast modes, where F has any.
-    basis: Option<FastBasis>,
-}
-
-/// A basis T of the augmented state that separates the fast decaying modes of a stiff F from the
-/// others, for the curvature bound (module docs, "Stiff modes"): y = T^-1 z.
-#[derive(Debug)]
-struct FastBasis {
-    /// T^-1.
-    t_inv: DMatrix<f64>,
-    /// K_y = max_i |h T F_y^2 e^{F_y s_i}| e^{|F_y| d}, F_y = T^-1 F T.
-    rows: DMatrix<f64>,
+    /// K_1 = max_i |h F e^{F s_i}| e^{|F| d}: |p'| <= K_1 |z(a)|.
+    rows1: DMatrix<f64>,
 }
 
 /// A small cache with round-robin eviction; the last entry found is tried first.
@@ -399,6 +386,15 @@ pub struct PwaStepper {
     work: Workspace,
 }
 
+/// Whether every surface j stays on the side of `mode` over an interval of length `width` from
+/// g = `g` at its start, p'(s) bounded by `rate`: sigma_j g_j > width rate_j.
+fn far_from_every_surface(mode: Mode, g: &[f64], rate: &[f64], width: f64) -> bool {
+    g.iter().zip(rate).enumerate().all(|(j, (g, rate))| {
+        let p = if bit(mode, j) { *g } else { -*g };
+        p > width * rate
+    })
+}
+
 /// Whether no surface is crossed on an interval of length `width` whose ends have the sides
 /// `a`, `b` ([g; g']): every surface is on the side of `mode` at the end and the lower bound of
 /// its p over the interval, with |p''| <= `bound`, is >= 0 (module docs). A NaN certifies nothing.
@@ -487,6 +483,7 @@ impl ModeData {
                 sides: SparseRows::new(&empty),
                 hd: empty.clone(),
                 rhs,
+                hf: empty.clone(),
                 hf2: empty.clone(),
                 hf23: empty.clone(),
                 hf4: empty.clone(),
@@ -517,7 +514,7 @@ impl ModeData {
         let f_abs = f.abs();
         let f_norm = f_abs.row_iter().map(|row| row.sum()).fold(0.0, f64::max);
         let sides = SparseRows::new(&hd);
-        Ok(ModeData { dynamics, f, h, hd, sides, rhs, hf2, hf23, hf4, hf2_abs, f_abs, f_norm })
+        Ok(ModeData { dynamics, f, h, hd, sides, rhs, hf, hf2, hf23, hf4, hf2_abs, f_abs, f_norm })
     }
 
     /// M_j over [0, s] from |z(0)| by the series of e^{|F| s}, with its tail bounded in norm.
@@ -539,20 +536,14 @@ impl ModeData {
         &self.hf2_abs * sum
     }
 
-    /// M over an interval of length `width` (at most the curvature bound's) starting at z: K |z|,
-    /// or K_y |T^-1 z| where that is smaller (plus the rounding of T^-1 T = I, relative to K |z|).
+    /// M over an interval of length `width` (at most the curvature bound's) starting at z: K |z|.
     fn bound_over(&self, curvature: &CurvatureBound, z: &DVector<f64>) -> DVector<f64> {
-        let mut bound = &curvature.rows * z.abs();
-        if let Some(basis) = &curvature.basis {
-            let in_basis = &basis.rows * (&basis.t_inv * z).abs();
-            bound.zip_apply(&in_basis, |m, b| *m = m.min(b + BASIS_ROUNDING * *m));
-        }
-        bound
+        &curvature.rows * z.abs()
     }
 
     /// `bound` lowered to the Taylor bound of p'' from both ends of an interval of length `width`
     /// (module docs, "Stiff modes"): |p''(s)| <= max over the ends of |p''| + |p'''| width/2, plus
-    /// K_4 |z(a)| width^2/8 (and the rounding of the exact p'', p''', relative to `bound`).
+    /// K_4 |z(a)| width^2/8 (and the rounding of the exact p'', p''', relative to `bound` = K |z(a)|).
     fn taylor(
         &self,
         curvature: &CurvatureBound,
@@ -567,7 +558,7 @@ impl ModeData {
         for j in 0..k {
             let end = |e: &DVector<f64>| e[j].abs() + e[k + j].abs() * 0.5 * width;
             let taylor = end(&ends_a).max(end(&ends_b)) + remainder[j] * 0.125 * width * width;
-            let taylor = taylor * (1.0 + BOUND_MARGIN) + BASIS_ROUNDING * bound[j];
+            let taylor = taylor * (1.0 + BOUND_MARGIN) + PRODUCT_ROUNDING * bound[j];
             // a NaN (an overflowing product) keeps the other bound
             if taylor < bound[j] {
                 bound[j] = taylor;
@@ -625,60 +616,6 @@ fn piecewise_bound(f: &DMatrix<f64>, hf2: &DMatrix<f64>, f_norm: f64, tau: f64) 
         largest.zip_apply(&row, |m, r| *m = m.max(r.abs()));
     }
     Ok((largest * expm(&(f.abs() * piece)).map_err(too_long)?) * (1.0 + BOUND_MARGIN))
-}
-
-/// The basis of a stiff F for the curvature bound (module docs, "Stiff modes"): (T^-1, F_y =
-/// T^-1 F T, h T), or None where F has no mode that e^{F tau / FAST_FRACTION} annihilates.
-///
-/// T = D U: D balances F by powers of two (Osborne's iteration, exact), U holds the left singular
-/// vectors of e^{D^-1 F D tau / FAST_FRACTION}, first those of singular value above FAST_DECAY
-/// times the largest (they span the image of the exponential: the slow modes), then the rest.
-fn fast_basis(f: &DMatrix<f64>, h: &DMatrix<f64>, tau: f64) -> Option<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>)> {
-    let n = f.nrows();
-    let mut d = vec![1.0f64; n];
-    let mut balanced = f.clone();
-    for _ in 0..32 {
-        let mut changed = false;
-        for i in 0..n {
-            let column: f64 = (0..n).filter(|j| *j != i).map(|j| balanced[(j, i)].abs()).sum();
-            let row: f64 = (0..n).filter(|j| *j != i).map(|j| balanced[(i, j)].abs()).sum();
-            if !(column > 0.0 && row > 0.0 && column.is_finite() && row.is_finite()) {
-                continue;
-            }
-            let scale = 2f64.powi(((row / column).log2() / 2.0).round() as i32);
-            if scale != 1.0 && column * scale + row / scale < 0.95 * (column + row) {
-                for j in 0..n {
-                    balanced[(j, i)] *= scale;
-                    balanced[(i, j)] /= scale;
-                }
-                d[i] *= scale;
-                changed = true;
-            }
-        }
-        if !changed {
-            break;
-        }
-    }
-    let e = expm(&(&balanced * (tau / FAST_FRACTION))).ok()?;
-    let svd = e.svd(true, false);
-    let (u, sigma) = (svd.u?, svd.singular_values);
-    let top = sigma.max();
-    if !(top > 0.0 && top.is_finite()) {
-        return None;
-    }
-    let slow = |i: &usize| sigma[*i] > FAST_DECAY * top;
-    let order: Vec<usize> = (0..n).filter(slow).chain((0..n).filter(|i| !slow(i))).collect();
-    if (0..n).all(|i| slow(&i)) {
-        return None;
-    }
-    let t = DMatrix::from_fn(n, n, |r, c| d[r] * u[(r, order[c])]);
-    let t_inv = DMatrix::from_fn(n, n, |r, c| u[(c, order[r])] / d[c]);
-    let f_y = &t_inv * f * &t;
-    let h_t = h * &t;
-    if !(all_finite(f_y.as_slice()) && all_finite(h_t.as_slice())) {
-        return None;
-    }
-    Some((t_inv, f_y, h_t))
 }
 
 /// Indicator values g = H [x; w] (one per surface) in `phase`.
@@ -811,17 +748,9 @@ impl PwaStepper {
             }
         }
         let rows = piecewise_bound(&data.f, &data.hf2, data.f_norm, tau)?;
-        let basis = if data.f_norm * tau > STIFF_REACH {
-            fast_basis(&data.f, &data.h, tau).and_then(|(t_inv, f_y, h_t)| {
-                let f_norm = f_y.abs().row_iter().map(|row| row.sum()).fold(0.0, f64::max);
-                let rows = piecewise_bound(&f_y, &(h_t * &f_y * &f_y), f_norm, tau).ok()?;
-                Some(FastBasis { t_inv, rows })
-            })
-        } else {
-            None
-        };
         let rows4 = piecewise_bound(&data.f, &data.hf4, data.f_norm, tau)?;
-        let bound = Arc::new(CurvatureBound { tau, rows, rows4, basis });
+        let rows1 = piecewise_bound(&data.f, &data.hf, data.f_norm, tau)?;
+        let bound = Arc::new(CurvatureBound { tau, rows, rows4, rows1 });
         self.bounds.retain_key((mode, phase));
         self.bounds.insert((mode, phase), bound.clone());
         Ok(bound)
@@ -894,14 +823,21 @@ impl PwaStepper {
             let mut start = from;
             work.za[..n].copy_from_slice(&work.x);
             exo.value(start, &mut work.za[n..]);
-            let mut start_sides = false;
+            // [g; g'] at the start known in the current mode; g alone (the same in every mode)
+            let (mut start_sides, mut start_g) = (false, false);
             if count > 0 {
                 // the inputs may have jumped at the communication point: the mode follows the signs
+                // (g' is needed only on a surface)
                 let data = self.mode_data(system, mode, phase)?;
-                data.sides.apply(&work.za, &mut work.sides_a);
+                data.sides.apply(&work.za, &mut work.sides_a[..count]);
+                let touching = work.sides_a[..count].contains(&0.0);
+                if touching {
+                    data.sides.apply(&work.za, &mut work.sides_a);
+                }
                 let new = mode_of_sides(&work.sides_a, mode);
                 record(events, start, mode, new, count);
-                start_sides = new == mode;
+                start_sides = touching && new == mode;
+                start_g = true;
                 mode = new;
             }
             loop {
@@ -924,19 +860,29 @@ impl PwaStepper {
                     work.x.copy_from_slice(&work.zb[..n]);
                     break;
                 }
-                exo.value(to, &mut work.zb[n..]);
                 // over the whole step, so that later steps and restarts in this mode reuse it
                 let curvature = self.curvature(&data, mode, phase, tau.max(step))?;
-                if !start_sides {
-                    data.sides.apply(&work.za, &mut work.sides_a);
+                if !start_g {
+                    data.sides.apply(&work.za, &mut work.sides_a[..count]);
                 }
-                data.sides.apply(&work.zb, &mut work.sides_b);
                 for (a, z) in work.z_abs.iter_mut().zip(&work.za) {
                     *a = z.abs();
                 }
                 let (x_abs, w_abs) = work.z_abs.split_at(n);
+                // the cheapest sufficient test first: no surface near enough to be reached at the
+                // largest rate the step allows, |p(s) - p(a)| <= s K_1 |z(a)|
+                apply_columns(curvature.rows1.as_slice(), x_abs, w_abs, &mut work.bound);
+                if far_from_every_surface(mode, &work.sides_a[..count], &work.bound, tau) {
+                    work.x.copy_from_slice(&work.zb[..n]);
+                    break;
+                }
+                exo.value(to, &mut work.zb[n..]);
+                if !start_sides {
+                    data.sides.apply(&work.za, &mut work.sides_a);
+                }
+                data.sides.apply(&work.zb, &mut work.sides_b);
                 apply_columns(curvature.rows.as_slice(), x_abs, w_abs, &mut work.bound);
-                // the cheap sufficient test first: no surface near enough to be reached
+                // then the curvature bound from both ends
                 if certified_free(mode, &work.sides_a, &work.sides_b, &work.bound, tau) {
                     work.x.copy_from_slice(&work.zb[..n]);
                     break;
@@ -960,7 +906,7 @@ impl PwaStepper {
                         start = point.time;
                         work.za.copy_from_slice(point.z.as_slice());
                         exo.value(start, &mut work.za[n..]);
-                        start_sides = false;
+                        (start_sides, start_g) = (false, false);
                     }
                 }
             }

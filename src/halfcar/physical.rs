@@ -301,6 +301,8 @@ struct VehicleSystem {
     half_height: [f64; 2],
     omega: [f64; 2],
     surfaces: Vec<Surface>,
+    /// The mode bit of each surface of [`Surface::ALL`] (None: not enabled).
+    bits: [Option<usize>; Surface::ALL.len()],
     states: usize,
     /// The indicator rows of the four phases (which wheels are on the bump).
     rows: Vec<DMatrix<f64>>,
@@ -350,6 +352,7 @@ impl VehicleSystem {
             compression,
             half_height: [0.5 * bump.front.height, 0.5 * bump.rear.height],
             omega: [bump.front.angular_frequency, bump.rear.angular_frequency],
+            bits: Surface::ALL.map(|surface| surfaces.iter().position(|s| *s == surface)),
             surfaces,
             states,
             rows: Vec::new(),
@@ -361,7 +364,7 @@ impl VehicleSystem {
     }
 
     fn active(&self, mode: Mode, surface: Surface) -> bool {
-        self.surfaces.iter().position(|s| *s == surface).is_some_and(|j| mode >> j & 1 == 1)
+        self.bits[surface as usize].is_some_and(|j| mode >> j & 1 == 1)
     }
 
     fn limits(&self, axle: usize) -> &AxleLimits {
