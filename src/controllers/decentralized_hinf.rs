@@ -10,7 +10,7 @@
 //! states beyond its own at zero (x' = 0, no input, no output).
 
 use super::limited::ControllerModel;
-use super::{closed_loop_report, plant_of, Design};
+use super::{closed_loop_report, plant_of, refuse_set_beside_preset, Design};
 use crate::design::hinf::{decentralized, DecentralizedSpec, GammaSpec, Weight};
 use crate::design::Controller;
 use crate::fmi2::variables::Values;
@@ -77,28 +77,15 @@ pub fn with_preset(design: &DecentralizedHinfDesign) -> Result<DecentralizedHinf
     })?;
     let defaults = DecentralizedHinfDesign::default();
     #[allow(clippy::float_cmp)] // "left at its declared default": the exact start value
-    let set: Vec<&str> = [
+    let at_default = [
         ("ws_M", design.ws_m == defaults.ws_m),
         ("ws_A", design.ws_a == defaults.ws_a),
         ("ws_omega_B", design.ws_omega_b == defaults.ws_omega_b),
         ("ws_order", design.ws_order == defaults.ws_order),
         ("wu", design.wu == defaults.wu),
         ("reduction_cutoff", design.reduction_cutoff == defaults.reduction_cutoff),
-    ]
-    .iter()
-    .filter(|(_, at_default)| !at_default)
-    .map(|(name, _)| *name)
-    .collect();
-    if !set.is_empty() {
-        return Err(format!(
-            "preset = {} ({}) sets the weight, but {} {} set too: leave {} at the default or use preset = 0",
-            design.preset,
-            chosen.name,
-            set.join(", "),
-            if set.len() == 1 { "is" } else { "are" },
-            if set.len() == 1 { "it" } else { "them" },
-        ));
-    }
+    ];
+    refuse_set_beside_preset(design.preset, chosen.name, "weight", &at_default)?;
     Ok(DecentralizedHinfDesign {
         ws_m: chosen.ws_m,
         ws_a: chosen.ws_a,

@@ -7,7 +7,7 @@
 //! declared defaults: a preset never silently overrides a value the user set.
 
 use super::limited::ControllerModel;
-use super::{closed_loop_report, plant_of, Design};
+use super::{closed_loop_report, plant_of, refuse_set_beside_preset, Design};
 use crate::design::pid::{decentralized, TunedLoop};
 use crate::fmi2::variables::Values;
 use crate::generated::blocks::{PidLoops, PidTuningParameters};
@@ -44,26 +44,14 @@ pub fn with_preset(t: &PidTuningParameters) -> Result<PidTuningParameters, Strin
     }
     let defaults = PidTuningParameters::default();
     #[allow(clippy::float_cmp)] // "left at its declared default": the exact start value
-    let set: Vec<&str> = [
+    let at_default = [
         ("z1", t.z1 == defaults.z1),
         ("z2", t.z2 == defaults.z2),
         ("N", t.n == defaults.n),
         ("w_c1", t.w_c1 == defaults.w_c1),
         ("w_c2", t.w_c2 == defaults.w_c2),
-    ]
-    .iter()
-    .filter(|(_, at_default)| !at_default)
-    .map(|(name, _)| *name)
-    .collect();
-    if !set.is_empty() {
-        return Err(format!(
-            "preset = 1 ({}) sets the tuning, but {} {} set too: leave {} at the default or use preset = 0",
-            PRESET.name,
-            set.join(", "),
-            if set.len() == 1 { "is" } else { "are" },
-            if set.len() == 1 { "it" } else { "them" },
-        ));
-    }
+    ];
+    refuse_set_beside_preset(t.preset, PRESET.name, "tuning", &at_default)?;
     Ok(PidTuningParameters {
         z1: PRESET.z1,
         z2: PRESET.z2,

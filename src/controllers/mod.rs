@@ -70,7 +70,7 @@ pub fn state_nominals(design: &Design) -> Result<Vec<f64>, String> {
         design.parameters.b1 + design.parameters.b2,
         bump.rear_delay_enabled,
     );
-    let peaks = crate::halfcar::response::bump_response_peaks(closed.a(), &road, &bump, NOMINAL_TAIL);
+    let peaks = crate::halfcar::response::bump_response_peaks(closed.a(), &road, &bump, NOMINAL_TAIL)?;
     let plant_scale = peaks.largest(n);
     Ok((n..closed.states())
         .map(|i| crate::halfcar::response::nominal_from_peak(peaks.overall(i), plant_scale))
@@ -85,6 +85,24 @@ pub fn plant_of(parameters: &PlantParameters) -> Result<HalfCarMatrices, String>
         return Err("the plant parameters give a non-finite system matrix".into());
     }
     Ok(m)
+}
+
+/// A preset sets some tuning parameters itself, and never silently overrides one the user set:
+/// `fields` pairs each parameter `preset` = `number` (`name`) sets with whether it is still at its
+/// declared default (its exact start value).
+///
+/// # Errors
+/// The parameters not at their defaults, named, with what to do instead.
+pub fn refuse_set_beside_preset(number: i32, name: &str, sets: &str, fields: &[(&str, bool)]) -> Result<(), String> {
+    let set: Vec<&str> = fields.iter().filter(|(_, at_default)| !at_default).map(|(field, _)| *field).collect();
+    if set.is_empty() {
+        return Ok(());
+    }
+    let (verb, pronoun) = if set.len() == 1 { ("is", "it") } else { ("are", "them") };
+    Err(format!(
+        "preset = {number} ({name}) sets the {sets}, but {} {verb} set too: leave {pronoun} at the default or use preset = 0",
+        set.join(", ")
+    ))
 }
 
 /// What every controller reports about its closed loop with the linear plant: order, slowest

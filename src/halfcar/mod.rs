@@ -207,7 +207,7 @@ impl Model for HalfCarModel {
         // The nominal of each state in each road segment: its peak in the open-loop response to
         // the bump (response.rs), so that the nominals change at every bump event (reported by
         // fmi2NewDiscreteStates, which makes importers restart their integrator there).
-        let segments = response::bump_response_peaks(matrices.system.a(), &matrices.e, &road, NOMINAL_TAIL);
+        let segments = response::bump_response_peaks(matrices.system.a(), &matrices.e, &road, NOMINAL_TAIL)?;
         let largest = segments.largest(COUNT);
         let nominals = segments
             .peaks

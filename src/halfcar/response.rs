@@ -10,10 +10,10 @@
 //! ```
 //! Over a segment in which each wheel stays on or off the bump, the exosystem
 //! w = [1, cos_f, sin_f, cos_r, sin_r] (w' = S w, d = G w) makes the sampled propagation exact
-//! (`crate::lti::exosystem_transition`).
+//! (`crate::design::bump`).
 
 use super::road::RoadBump;
-use crate::lti::{apply_transition_into, exosystem_transition};
+use crate::design::bump::BumpPropagator;
 use nalgebra::DMatrix;
 
 /// Samples of the response per segment.
@@ -62,54 +62,40 @@ pub fn nominal_from_peak(peak: f64, plant_scale: f64) -> f64 {
     }
 }
 
-/// The exosystem of a segment: d = G w enters through `e` (columns: front, rear road), w' = S w.
-fn exosystem(e: &DMatrix<f64>, bump: &RoadBump, front_on: bool, rear_on: bool) -> (DMatrix<f64>, DMatrix<f64>) {
-    let n = e.nrows();
-    let half_front = if front_on { 0.5 * bump.front.height } else { 0.0 };
-    let half_rear = if rear_on { 0.5 * bump.rear.height } else { 0.0 };
-    let mut g = DMatrix::zeros(n, 5);
-    g.column_mut(0).copy_from(&(e.column(0) * half_front + e.column(1) * half_rear));
-    g.column_mut(1).copy_from(&(e.column(0) * -half_front));
-    g.column_mut(3).copy_from(&(e.column(1) * -half_rear));
-    let mut s = DMatrix::zeros(5, 5);
-    for (cos, sin, omega) in [(1, 2, bump.front.angular_frequency), (3, 4, bump.rear.angular_frequency)] {
-        s[(cos, sin)] = -omega;
-        s[(sin, cos)] = omega;
-    }
-    (g, s)
-}
-
 /// The peaks of the response of x' = A x + E d to the bump, per segment; the last segment is
-/// followed for `tail` seconds after the last breakpoint.
-pub fn bump_response_peaks(a: &DMatrix<f64>, e: &DMatrix<f64>, bump: &RoadBump, tail: f64) -> SegmentPeaks {
-    let n = a.nrows();
+/// followed for `tail` seconds after the last breakpoint. The response is
+/// [`crate::design::bump::BumpPropagator`]'s, [`SAMPLES`] steps per segment.
+///
+/// # Errors
+/// A and E that do not fit (A n x n, E n x 2).
+pub fn bump_response_peaks(
+    a: &DMatrix<f64>,
+    e: &DMatrix<f64>,
+    bump: &RoadBump,
+    tail: f64,
+) -> Result<SegmentPeaks, String> {
     let mut starts: Vec<f64> = bump.breakpoints().to_vec();
     starts.sort_by(f64::total_cmp);
     starts.dedup();
-    let mut peaks = vec![vec![0.0; n]];
-    let mut x = vec![0.0; n];
-    let mut next = vec![0.0; n];
+    let mut propagator = BumpPropagator::new(a, e, bump).map_err(|e| e.to_string())?;
+    let mut peaks = vec![vec![0.0; a.nrows()]];
+    // at rest until the first breakpoint
+    if let Some(first) = starts.first() {
+        propagator.advance(*first, *first);
+    }
     for (k, from) in starts.iter().enumerate() {
         let to = starts.get(k + 1).copied().unwrap_or(from + tail);
-        let middle = 0.5 * (from + to);
-        let (front_on, rear_on) = (bump.front.is_on_bump(middle), bump.rear.is_on_bump(middle));
         let tau = (to - from) / SAMPLES as f64;
-        let (g, s) = exosystem(e, bump, front_on, rear_on);
-        let transition = exosystem_transition(a, &g, &s, tau);
-        let mut peak: Vec<f64> = x.iter().map(|v: &f64| v.abs()).collect();
-        for step in 0..SAMPLES {
-            let t = from + step as f64 * tau;
-            let (cos_f, sin_f) = if front_on { bump.front.phase(t) } else { (0.0, 0.0) };
-            let (cos_r, sin_r) = if rear_on { bump.rear.phase(t) } else { (0.0, 0.0) };
-            apply_transition_into(&transition, &x, &[1.0, cos_f, sin_f, cos_r, sin_r], &mut next);
-            std::mem::swap(&mut x, &mut next);
-            for (p, v) in peak.iter_mut().zip(&x) {
+        let mut peak: Vec<f64> = propagator.state().map(f64::abs).collect();
+        for step in 1..=SAMPLES {
+            propagator.advance(from + step as f64 * tau, tau);
+            for (p, v) in peak.iter_mut().zip(propagator.state()) {
                 *p = p.max(v.abs());
             }
         }
         peaks.push(peak);
     }
-    SegmentPeaks { starts, peaks }
+    Ok(SegmentPeaks { starts, peaks })
 }
 
 #[cfg(test)]
@@ -123,7 +109,7 @@ mod tests {
         let a = DMatrix::from_element(1, 1, -k);
         let e = DMatrix::from_row_slice(1, 2, &[k, 0.0]);
         let bump = RoadBump::new(0.2, 10.0, 10.0, 1.0, 1.0, true);
-        let peaks = bump_response_peaks(&a, &e, &bump, 1.0);
+        let peaks = bump_response_peaks(&a, &e, &bump, 1.0).unwrap();
         assert_eq!(peaks.starts, vec![1.0, 1.1, 2.0, 2.1]);
         assert_eq!(peaks.peaks[0], vec![0.0]);
         // the front wheel is on from 1 to 2 s: the lag follows H/2 (1 - cos) to within k^-1 omega
