@@ -211,7 +211,7 @@ impl Model for HalfCarModel {
         // the nominals once, when it sets up its integrator, keeps those absolute tolerances
         // (CVODE's CVodeReInit keeps the tolerances of CVodeSVtolerances, and fmusim and fmpy
         // re-read the nominals into their own copy only).
-        let segments = response::bump_response_peaks(matrices.system.a(), &matrices.e, &road, NOMINAL_TAIL);
+        let segments = response::bump_response_peaks(matrices.system.a(), &matrices.e, &road, NOMINAL_TAIL)?;
         let largest = segments.largest(COUNT);
         let nominals = segments
             .peaks
