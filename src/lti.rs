@@ -21,11 +21,39 @@ pub use crate::state_space::StateSpace;
 /// for the growth of an unstable mode.
 pub const EXPM_ROOT_LIMIT: f64 = 1e10;
 
-/// The largest 1-norm of a matrix handed to nalgebra's `exp` as it is: its Pade degree-13 error
-/// bound takes the 1-norm of |M|^27, which overflows above about 1e11 (after which the number of
-/// squarings it derives is unbounded). A matrix of a larger norm is first scaled by a power of two
-/// (exact) and its exponential squared back, the same squarings nalgebra would do.
-pub const EXPM_NORM_LIMIT: f64 = 1e10;
+/// More squarings than [`expm`] ever chooses for a finite matrix (at most log2 of its 1-norm
+/// plus the 32 of [`EXPM_ROOT_LIMIT`]): a bound on the work whatever rounding does.
+const MAX_SQUARINGS: f64 = 1_100.0;
+
+/// theta_13 of Higham (2005), table 2.3: the Padé [13/13] approximant of exp on a matrix of 1-norm
+/// at most theta_13 has a backward error of at most 2^-53.
+const THETA_13: f64 = 5.371_920_351_148_152;
+
+/// The numerator coefficients b_0 .. b_13 of the Padé [13/13] approximant of exp (Higham 2005,
+/// eq. 2.2; the denominator has the same with alternating signs).
+const PADE_13: [f64; 14] = [
+    64_764_752_532_480_000.0,
+    32_382_376_266_240_000.0,
+    7_771_770_303_897_600.0,
+    1_187_353_796_428_800.0,
+    129_060_195_264_000.0,
+    10_559_470_521_600.0,
+    670_442_572_800.0,
+    33_522_128_640.0,
+    1_323_241_920.0,
+    40_840_800.0,
+    960_960.0,
+    16_380.0,
+    182.0,
+    1.0,
+];
+
+/// log2 of |c_27| = (13!)^2 / (26! 27!), the leading coefficient of the error exp(x) - r_13(x)
+/// (Al-Mohy & Higham 2009, eq. 5.2 with m = 13).
+fn log2_pade_13_error_coefficient() -> f64 {
+    let log2_factorial = |k: u32| (2..=k).map(|i| f64::from(i).log2()).sum::<f64>();
+    2.0 * log2_factorial(13) - log2_factorial(26) - log2_factorial(27)
+}
 
 /// The 1-norm (largest absolute column sum) of `m`; NaN if an entry is NaN.
 pub fn one_norm(m: &DMatrix<f64>) -> f64 {
@@ -38,42 +66,131 @@ pub fn one_norm(m: &DMatrix<f64>) -> f64 {
     })
 }
 
-/// `||M^8||_1^(1/8)`, computed on `M` scaled to a 1-norm of at most 1 (a power of two, exact) so
-/// that the powers cannot overflow.
-fn eighth_power_root(m: &DMatrix<f64>, norm: f64) -> f64 {
+/// `||M^k||_1^(1/k)` for k = 6, 8, 10 (the `d_k` of Al-Mohy & Higham 2009), computed on `M`
+/// scaled to a 1-norm of at most 1 (a power of two, exact) so that the powers cannot overflow.
+fn power_roots(m: &DMatrix<f64>, norm: f64) -> [f64; 3] {
     if norm == 0.0 {
-        return 0.0;
+        return [0.0; 3];
     }
     let scale = 2f64.powi(-(norm.log2().ceil() as i32));
     let a = m * scale;
     let a2 = &a * &a;
     let a4 = &a2 * &a2;
-    one_norm(&(&a4 * &a4)).powf(0.125) / scale
+    let a6 = &a4 * &a2;
+    let a8 = &a4 * &a4;
+    let a10 = &a8 * &a2;
+    let root = |p: &DMatrix<f64>, k: f64| one_norm(p).powf(1.0 / k) / scale;
+    [root(&a6, 6.0), root(&a8, 8.0), root(&a10, 10.0)]
 }
 
-/// expm(M) by scaling and squaring (nalgebra's Al-Mohy & Higham 2009), refused with the reason for
-/// a matrix with a non-finite entry or one whose [`EXPM_ROOT_LIMIT`] root is beyond the limit: the
-/// work is bounded for every argument (at most about 1,100 squarings, for a finite 1-norm near
-/// f64::MAX, about 40 within the limits met in practice).
+/// log2 of `|| |M|^k ||_1` (|M| entrywise), by the products `|M|^T` applied k times to the ones
+/// vector (the column sums of a non-negative matrix), on `|M|` scaled to a 1-norm of at most 1 (a
+/// power of two, exact) so that no product overflows. -inf for a power that is zero.
+fn log2_abs_power_norm(m: &DMatrix<f64>, norm: f64, k: usize) -> f64 {
+    let exponent = norm.log2().ceil();
+    let abs_t = m.transpose().map(|v| v.abs() * 2f64.powf(-exponent));
+    let mut v = DVector::from_element(m.nrows(), 1.0);
+    let mut log2 = 0.0;
+    for _ in 0..k {
+        v = &abs_t * v;
+        let largest = v.max();
+        if largest <= 0.0 {
+            return f64::NEG_INFINITY;
+        }
+        // renormalized (a power of two): the entries of v stay in (0, 1]
+        let shift = largest.log2().floor();
+        v *= 2f64.powf(-shift);
+        log2 += shift + exponent;
+    }
+    log2 + v.max().log2()
+}
+
+/// The squarings beyond the norm-based choice that keep the Padé [13/13] approximant accurate to
+/// the unit roundoff in relative terms on a non-normal `m` (the `ell` of Al-Mohy & Higham 2009,
+/// eq. 5.1): `max(0, ceil(log2(alpha / u) / 26))`, `alpha = |c_27| || |m|^27 ||_1 / ||m||_1`.
+fn extra_squarings(m: &DMatrix<f64>) -> i32 {
+    let norm = one_norm(m);
+    if norm == 0.0 {
+        return 0;
+    }
+    let log2_alpha = log2_pade_13_error_coefficient() + log2_abs_power_norm(m, norm, 27) - norm.log2();
+    let value = ((log2_alpha + 53.0) / 26.0).ceil();
+    // || |m|^27 || <= ||m||^27: at most log2 ||m|| + 1 <= 1,025 for a finite m
+    if value > 0.0 {
+        value.min(MAX_SQUARINGS) as i32
+    } else {
+        0
+    }
+}
+
+/// The Padé [13/13] approximant of exp(a): (V - U)^-1 (V + U) (Higham 2005, eq. 2.2 evaluated as
+/// in his Algorithm 2.3). None if V - U is singular.
+fn pade_13(a: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    // b_k / b_0: the same quotient, without the overflow of b_0 ~ 6e16 times a large entry
+    let b: [f64; 14] = std::array::from_fn(|k| PADE_13[k] / PADE_13[0]);
+    let n = a.nrows();
+    let identity = DMatrix::<f64>::identity(n, n);
+    let a2 = a * a;
+    let a4 = &a2 * &a2;
+    let a6 = &a4 * &a2;
+    let inner_u =
+        &a6 * (&a6 * b[13] + &a4 * b[11] + &a2 * b[9]) + &a6 * b[7] + &a4 * b[5] + &a2 * b[3] + &identity * b[1];
+    let u = a * inner_u;
+    let v = &a6 * (&a6 * b[12] + &a4 * b[10] + &a2 * b[8]) + &a6 * b[6] + &a4 * b[4] + &a2 * b[2] + &identity * b[0];
+    (&v - &u).lu().solve(&(&v + &u))
+}
+
+/// expm(M) by scaling and squaring with the Padé [13/13] approximant (Al-Mohy & Higham 2009,
+/// Algorithm 5.1 with m = 13 and balancing): M is first balanced by a diagonal similarity of powers
+/// of two, B = D^-1 M D (exact; kept when it lowers the 1-norm), exp(M) = D exp(B) D^-1, so that a
+/// controller whose states are scaled 1e30 apart is exponentiated in coordinates where its norm
+/// is that of its time scales; the number of squarings s is chosen from `||B^k||^(1/k)`
+/// (k = 6, 8, 10), not from the 1-norm, which overestimates the time scales of a badly scaled matrix
+/// and whose squarings then lose every digit. Refused with the reason for a matrix with a
+/// non-finite entry or one whose [`EXPM_ROOT_LIMIT`] root is beyond the limit: the work is bounded
+/// for every argument (at most about 1,060 squarings, for a finite non-normal matrix of 1-norm near
+/// f64::MAX, about 30 within the limits met in practice).
 pub fn expm(m: &DMatrix<f64>) -> Result<DMatrix<f64>, String> {
     let norm = one_norm(m);
     if !norm.is_finite() {
         return Err(format!("the matrix exponential of a matrix of 1-norm {norm} cannot be computed"));
     }
-    let root = eighth_power_root(m, norm);
-    if root.is_nan() || root > EXPM_ROOT_LIMIT {
+    if m.nrows() == 0 {
+        return Ok(m.clone());
+    }
+    let scales = crate::design::linalg::balancing_scales(m);
+    let balanced = DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)] * scales[j] / scales[i]);
+    let balanced_norm = one_norm(&balanced);
+    let (b, norm, scales) =
+        if balanced_norm < norm { (balanced, balanced_norm, Some(scales)) } else { (m.clone(), norm, None) };
+    let [d6, d8, d10] = power_roots(&b, norm);
+    if d8.is_nan() || d8 > EXPM_ROOT_LIMIT {
         return Err(format!(
-            "the matrix exponential of a matrix M with ||M^8||^(1/8) = {root:e} (limit {EXPM_ROOT_LIMIT:e}) \
+            "the matrix exponential of a matrix M with ||M^8||^(1/8) = {d8:e} (limit {EXPM_ROOT_LIMIT:e}) \
              cannot be computed to any accuracy"
         ));
     }
-    if norm <= EXPM_NORM_LIMIT {
-        return Ok(m.exp());
-    }
-    let squarings = (norm / EXPM_NORM_LIMIT).log2().ceil() as i32;
-    let mut e = (m * 2f64.powi(-squarings)).exp();
+    // eta_5 = min(max(d_6, d_8), max(d_8, d_10)) of Al-Mohy & Higham 2009, Algorithm 3.1
+    let eta = d6.max(d8).min(d8.max(d10));
+    let mut squarings = if eta > THETA_13 { (eta / THETA_13).log2().ceil() as i32 } else { 0 };
+    squarings += extra_squarings(&(&b * 2f64.powi(-squarings)));
+    // 2^-s M as two exact power-of-two scalings: 2^-s alone underflows for s > 1,022
+    let half = squarings / 2;
+    let scaled = (&b * 2f64.powi(-half)) * 2f64.powi(half - squarings);
+    let mut e = pade_13(&scaled)
+        .ok_or_else(|| "the matrix exponential's Padé denominator is singular to working precision".to_string())?;
     for _ in 0..squarings {
         e = &e * &e;
+    }
+    if let Some(d) = scales {
+        for j in 0..e.ncols() {
+            for i in 0..e.nrows() {
+                e[(i, j)] = e[(i, j)] * d[i] / d[j];
+            }
+        }
+    }
+    if !all_finite(e.as_slice()) {
+        return Err(format!("the matrix exponential of a matrix of 1-norm {norm:e} overflows"));
     }
     Ok(e)
 }
@@ -506,17 +623,115 @@ mod tests {
 
     #[test]
     fn expm_of_a_badly_scaled_rotation_is_its_closed_form() {
-        // M = D R D^-1 with R = [[0, w], [-w, 0]], D = diag(1, 1e13): 1-norm ~ 1e13 w (the scaled
-        // path), exp(M) = D [[cos w, sin w], [-sin w, cos w]] D^-1.
-        for w in [0.3, 2.0, 40.0] {
-            let d = 1e13;
+        // M = D R D^-1 with R = [[0, w], [-w, 0]], D = diag(1, d): 1-norm ~ d w, far above the
+        // time scale w, exp(M) = D [[cos w, sin w], [-sin w, cos w]] D^-1.
+        for (w, d) in [0.3, 2.0, 40.0].into_iter().flat_map(|w| [(w, 1e13), (w, 1e150)]) {
             let m = DMatrix::from_row_slice(2, 2, &[0.0, w * d, -w / d, 0.0]);
-            assert!(one_norm(&m) > EXPM_NORM_LIMIT);
+            assert!(one_norm(&m) > 1e10 * w);
             let e = expm(&m).unwrap();
             let exact = [w.cos(), w.sin() * d, -w.sin() / d, w.cos()];
             for (got, want) in [e[(0, 0)], e[(0, 1)], e[(1, 0)], e[(1, 1)]].iter().zip(exact) {
                 // the rounding of a rotation through w rad by scaling and squaring: ~1e-13 w
                 assert!((got - want).abs() <= 1e-12 * w.max(1.0) * want.abs(), "w {w}: {got} vs {want}");
+            }
+        }
+    }
+
+    /// phi_k(z) = sum_j z^j / (j + k)!, k = 0, 1, 2 (e^z, (e^z - 1) / z, (e^z - 1 - z) / z^2): the
+    /// series below |z| = 1 (40 terms: the remainder below 1e-40), the closed forms above.
+    fn phi(z: crate::design::transfer::C64) -> [crate::design::transfer::C64; 3] {
+        let one = crate::design::transfer::C64::new(1.0, 0.0);
+        if z.norm() >= 1.0 {
+            let e = z.exp();
+            return [e, (e - one) / z, (e - one - z) / (z * z)];
+        }
+        std::array::from_fn(|k| {
+            let (mut term, mut sum) = (one, crate::design::transfer::C64::new(0.0, 0.0));
+            for i in 1..=k {
+                term /= i as f64;
+            }
+            for j in 0..40 {
+                sum += term;
+                term = term * z / (j + k + 1) as f64;
+            }
+            sum
+        })
+    }
+
+    #[test]
+    fn transition_of_a_stiff_badly_scaled_controller_is_its_eigen_decomposition() {
+        // A = T L T^-1, T = D V: L block diagonal with the time scales of DecentralizedHinf's
+        // preset 2 (poles from 10 to 1.1e7 rad/s, a pair on the imaginary axis at the wheel-hop
+        // frequency), D = diag(2^k) with k from -30 to 37 (the scaling of its states, 1-norm of
+        // A h ~ 1e14 at h = 1e-6 s), V = I + a dense perturbation (condition number ~ 10). Then for u(t) = u0 + t r:
+        // x(h) = T phi_0(L h) T^-1 x0 + h T phi_1(L h) T^-1 B u0 + h^2 T phi_2(L h) T^-1 B r,
+        // with phi_k of a real block [[s, w], [-w, s]] that of the complex number s + i w.
+        use crate::design::transfer::C64;
+        let h = 1e-6;
+        let blocks: [(f64, f64); 7] = [
+            (-1.114_471_988_865_285e7, 0.0),
+            (-5.085_573_514_343_143e5, 0.0),
+            (-1e3, 0.0),
+            (-999.0, 0.0),
+            (-10.0, 0.0),
+            (-5.390_511_16, 37.403_843_1),
+            (0.0, 47.905_107_303_447),
+        ];
+        let n = blocks.iter().map(|(_, w)| if *w == 0.0 { 1 } else { 2 }).sum::<usize>();
+        let exponents = [-30, -27, -24, 17, 27, 30, 36, 32, 37];
+        assert_eq!(n, exponents.len());
+        let d: Vec<f64> = exponents.iter().map(|k| 2f64.powi(*k)).collect();
+        let v = DMatrix::from_fn(n, n, |i, j| f64::from(u8::from(i == j)) + 0.1 * (((3 * i + 5 * j) % 7) as f64 - 3.0));
+        let t = DMatrix::from_fn(n, n, |i, j| d[i] * v[(i, j)]);
+        let t_inverse = t.clone().try_inverse().unwrap();
+        // phi_k(L h) block by block, and L itself
+        let mut lambda = DMatrix::zeros(n, n);
+        let mut f: [DMatrix<f64>; 3] = std::array::from_fn(|_| DMatrix::zeros(n, n));
+        let mut i = 0;
+        for (s, w) in blocks {
+            let values = phi(C64::new(s * h, w * h));
+            if w == 0.0 {
+                lambda[(i, i)] = s;
+                for k in 0..3 {
+                    f[k][(i, i)] = values[k].re;
+                }
+                i += 1;
+            } else {
+                lambda.view_mut((i, i), (2, 2)).copy_from(&DMatrix::from_row_slice(2, 2, &[s, w, -w, s]));
+                for k in 0..3 {
+                    let (re, im) = (values[k].re, values[k].im);
+                    f[k].view_mut((i, i), (2, 2)).copy_from(&DMatrix::from_row_slice(2, 2, &[re, im, -im, re]));
+                }
+                i += 2;
+            }
+        }
+        let a = &t * &lambda * &t_inverse;
+        let b = DMatrix::from_fn(n, 2, |i, j| d[i] * (((2 * i + 3 * j) % 5) as f64 - 2.0) / 2.0);
+        assert!(one_norm(&(&a * h)) > 1e13, "{:e}", one_norm(&(&a * h)));
+        let reference =
+            [&t * &f[0] * &t_inverse, &t * &f[1] * &t_inverse * &b * h, &t * &f[2] * &t_inverse * &b * (h * h)];
+        let (g, s) = ramp_exosystem(&b);
+        let transition = try_exosystem_transition(&a, &g, &s, h).unwrap();
+        // Entry (i, j) of each block in units of its row's scale d_i and of its column's: d_j for
+        // Phi, the largest |d_i^-1 Gamma_ij| for an input column. Rounding alone: ~1e-15 n.
+        let columns = [(0, n), (n, 2), (n + 2, 2)];
+        for ((start, count), want) in columns.iter().zip(&reference) {
+            let got = transition.columns(*start, *count);
+            for j in 0..*count {
+                let scale = if *start == 0 {
+                    1.0 / d[j]
+                } else {
+                    (0..n).map(|i| (want[(i, j)] / d[i]).abs()).fold(0.0, f64::max)
+                };
+                for i in 0..n {
+                    let error = (got[(i, j)] - want[(i, j)]).abs() / d[i] / scale;
+                    assert!(
+                        error < 1e-12,
+                        "columns {start}+{j}, row {i}: {:e} vs {:e} ({error:e})",
+                        got[(i, j)],
+                        want[(i, j)]
+                    );
+                }
             }
         }
     }
@@ -528,8 +743,7 @@ mod tests {
         assert!(expm(&rotation).unwrap_err().contains("cannot be computed"));
         assert!(expm(&DMatrix::from_row_slice(2, 2, &[0.0, f64::NAN, 0.0, 0.0])).is_err());
         assert!(expm(&DMatrix::from_row_slice(2, 2, &[0.0, f64::INFINITY, 0.0, 0.0])).is_err());
-        // A nilpotent matrix of 1-norm 1e300 (root 0): exp = I + N, through ~960 squarings, each
-        // exact ([[1, a], [0, 1]]^2 = [[1, 2a], [0, 1]]).
+        // A nilpotent matrix of 1-norm 1e300 (root 0, |N|^27 = 0: no squaring): exp = I + N.
         let nilpotent = DMatrix::from_row_slice(2, 2, &[0.0, 1e300, 0.0, 0.0]);
         let e = expm(&nilpotent).unwrap();
         assert_eq!((e[(0, 0)], e[(0, 1)], e[(1, 0)], e[(1, 1)]), (1.0, 1e300, 0.0, 1.0));

@@ -149,7 +149,7 @@ BINARY = REPO / "target" / "release" / "halfcar"
 # DecentralizedHinf preset: (its SLICOT reference, the largest step of the 1, 2, 5 x 10^k series at which the
 # main job with input derivatives keeps x_b, phi, u1, u2 within 1 % of the reference's peak, the next larger).
 # Measured (max error of the four over 0 .. 10 s): preset 0 3.4e-3 at 5e-4 s, 2.0e-2 at 1e-3; preset 1 2.5e-3
-# at 5e-4, 1.6e-2 at 1e-3; preset 2 1.4e-3 at 1e-6, unstable at 2e-6 (crossover 1.7e5 rad/s).
+# at 5e-4, 1.6e-2 at 1e-3; preset 2 2.6e-4 at 1e-6, unstable at 2e-6 (crossover 1.7e5 rad/s).
 PRESET_STEP = {0: ("DecentralizedHinf", 5e-4, 1e-3), 1: ("DecentralizedHinf_preset1", 5e-4, 1e-3),
                2: ("DecentralizedHinf_preset2", 1e-6, 2e-6)}
 
@@ -174,14 +174,7 @@ def preset_error(preset: int, reference: str, h: float, tmp_path) -> float:
     return max(errors) if np.all(np.isfinite(errors)) else float("inf")
 
 
-# preset 2 at its 1e-6 s step diverges since the bounded matrix exponential (scaling of matrices
-# whose 1-norm exceeds 1e10) met its controller: a known regression, strict so that the fix shows.
-KNOWN_DIVERGING = {2}
-
-
-@pytest.mark.parametrize("preset", [pytest.param(p, marks=pytest.mark.xfail(
-    strict=True, reason="preset 2 diverges at 1e-6 s with the bounded exponential")) if p in KNOWN_DIVERGING else p
-    for p in sorted(PRESET_STEP)])
+@pytest.mark.parametrize("preset", sorted(PRESET_STEP))
 def test_decentralized_hinf_presets_step_within_1_percent(preset, tmp_path):
     reference, step, larger = PRESET_STEP[preset]
     at_step, beyond = preset_error(preset, reference, step, tmp_path), preset_error(preset, reference, larger, tmp_path)
