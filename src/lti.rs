@@ -318,6 +318,17 @@ impl PackedMatrix {
     /// `z` may be shorter than the columns (the columns beyond it multiply zeros).
     #[inline]
     pub fn apply(&self, z: &[f64], out: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the processor has AVX (checked just above).
+            return unsafe { self.apply_avx(z, out) };
+        }
+        self.apply_pairs(z, out);
+    }
+
+    /// [`PackedMatrix::apply`] two rows to a register (SSE2, every x86-64 processor).
+    #[inline]
+    fn apply_pairs(&self, z: &[f64], out: &mut [f64]) {
         let wanted = out.len().min(self.rows);
         let mut pair = 0;
         while 2 * pair < wanted {
@@ -328,6 +339,60 @@ impl PackedMatrix {
                 _ => self.block::<2>(pair, z, out),
             };
         }
+    }
+
+    /// [`PackedMatrix::apply`] four rows to a register: the same products and sums in the same
+    /// order (a multiplication, then an addition, per term: no fused multiply-add), so the same
+    /// bits, in half the instructions.
+    ///
+    /// # Safety
+    /// The processor must have AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn apply_avx(&self, z: &[f64], out: &mut [f64]) {
+        let wanted = out.len().min(self.rows);
+        let mut row = 0;
+        while row < wanted {
+            let out = &mut out[row..wanted];
+            // columns are padded to a multiple of 4 rows: every group of 4 is stored
+            row += match (2 * self.pairs - row) / 4 {
+                4.. => self.quads::<4>(row, z, out),
+                2 | 3 => self.quads::<2>(row, z, out),
+                _ => self.quads::<1>(row, z, out),
+            };
+        }
+    }
+
+    /// Rows `row .. row + 4 Q` into `out` (which may be shorter: the padding rows); returns 4 Q.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    #[inline]
+    unsafe fn quads<const Q: usize>(&self, row: usize, z: &[f64], out: &mut [f64]) -> usize {
+        use std::arch::x86_64::{__m256d, _mm256_storeu_pd};
+        use std::arch::x86_64::{_mm256_add_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_setzero_pd};
+        let mut sum: [__m256d; Q] = [_mm256_setzero_pd(); Q];
+        for (column, value) in self.columns.chunks_exact(self.pairs).zip(z) {
+            // the 2 Q pairs of rows row .. row + 4 Q of this column, checked to be there
+            if let Some(entries) = column.get(row / 2..row / 2 + 2 * Q) {
+                let entries = entries.as_ptr().cast::<f64>();
+                let v = _mm256_set1_pd(*value);
+                for (q, s) in sum.iter_mut().enumerate() {
+                    // SAFETY: 4 Q doubles from `entries` lie in the slice just taken.
+                    *s = _mm256_add_pd(*s, _mm256_mul_pd(_mm256_loadu_pd(entries.add(4 * q)), v));
+                }
+            }
+        }
+        match out.get_mut(..4 * Q) {
+            Some(full) => {
+                let full = full.as_mut_ptr();
+                for (q, s) in sum.iter().enumerate() {
+                    // SAFETY: 4 Q doubles from `full` lie in the slice just taken.
+                    _mm256_storeu_pd(full.add(4 * q), *s);
+                }
+            }
+            None => write_quads(sum, out),
+        }
+        4 * Q
     }
 
     /// Rows `2 pair .. 2 (pair + P)` into `out` (which may be shorter: the padding rows); returns P.
@@ -352,6 +417,23 @@ impl PackedMatrix {
             None => write_rows(sum, out),
         }
         P
+    }
+}
+
+/// The first `out.len()` rows of the quads `sum` (the end of a block with padding rows).
+///
+/// # Safety
+/// The processor must have AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[inline(never)]
+unsafe fn write_quads<const Q: usize>(sum: [std::arch::x86_64::__m256d; Q], out: &mut [f64]) {
+    let mut rows = [[0.0; 4]; Q];
+    for (r, s) in rows.iter_mut().zip(sum) {
+        std::arch::x86_64::_mm256_storeu_pd(r.as_mut_ptr(), s);
+    }
+    for (o, v) in out.iter_mut().zip(rows.iter().flatten()) {
+        *o = *v;
     }
 }
 
@@ -581,6 +663,8 @@ mod tests {
                     assert_eq!(packed.rows(), rows);
                     let mut got = vec![f64::NAN; rows];
                     packed.apply(&z, &mut got);
+                    let mut pairs = vec![f64::NAN; rows];
+                    packed.apply_pairs(&z, &mut pairs);
                     let mut sums = vec![0.0; rows];
                     apply_columns(m.as_slice(), &z, &[], &mut sums);
                     let exact = &m * DVector::from_column_slice(&z);
@@ -588,6 +672,8 @@ mod tests {
                         // Bit for bit the left-to-right sums of apply_columns (no zero entry of
                         // z is skipped by either: z is all `x` there), and the matrix product.
                         assert_eq!(got[i].to_bits(), sums[i].to_bits(), "rows {rows} cols {cols} row {i}");
+                        // the processor's path (AVX where it has it) and the SSE2 one alike
+                        assert_eq!(pairs[i].to_bits(), sums[i].to_bits(), "rows {rows} cols {cols} row {i}");
                         assert!((got[i] - exact[i]).abs() <= 1e-14 * cols as f64, "{} vs {}", got[i], exact[i]);
                     }
                     // Fewer rows asked for, and a z shorter than the columns (the rest zero).

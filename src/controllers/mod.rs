@@ -120,8 +120,26 @@ struct Ready {
     c: DMatrix<f64>,
     d: TwoRows,
     output_rates: Vec<f64>,
+    /// A_c, B_c, C_c of the active states only (the stepped system).
+    stepped: (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>),
     /// The nominal of each state (`state_nominals`).
     nominals: Vec<f64>,
+}
+
+/// The number of states before the trailing inert ones: a state is inert when its row and column
+/// of A_c, its row of B_c and its column of C_c are zero (x' = 0, no input, no output), so that it
+/// keeps its value over any step whatever the others do.
+fn active_states(k: &crate::lti::StateSpace) -> usize {
+    let inert = |i: usize| {
+        k.a()
+            .row(i)
+            .iter()
+            .chain(k.a().column(i).iter())
+            .chain(k.b().row(i).iter())
+            .chain(k.c().column(i).iter())
+            .all(|v| *v == 0.0)
+    };
+    (0..k.states()).rev().find(|i| !inert(*i)).map_or(0, |i| i + 1)
 }
 
 /// [M | N | ...] of matrices with the same rows, column-major.
@@ -143,11 +161,16 @@ pub struct LtiControllerModel {
     /// Value references of u1, u2.
     outputs: [usize; 2],
     ready: Option<Ready>,
-    /// The number of states n.
+    /// The number of states n (the FMU's).
     order: usize,
-    /// [C_c x_c; x_c; m; dm/dt]: the free part of the outputs, the states, and the step's
-    /// exosystem value, so that [x_c; m; dm/dt] is one contiguous vector.
+    /// The states the design has, the first `active` of the n: the others are inert (x' = 0, no
+    /// input, no output; a design of lower order than the FMU declares) and are not stepped.
+    active: usize,
+    /// [C_c x_a; x_a; m; dm/dt]: the free part of the outputs, the active states, and the
+    /// step's exosystem value, so that [x_a; m; dm/dt] is one contiguous vector.
     current: Vec<f64>,
+    /// With inert states: all n states, the active ones copied after each step.
+    padded: Vec<f64>,
     /// Room for the next [C_c x_c; x_c] (no allocation per step); swapped with `current`.
     next: Vec<f64>,
     cache: TransitionCache<PackedMatrix>,
@@ -161,7 +184,9 @@ impl LtiControllerModel {
             outputs,
             ready: None,
             order: 0,
+            active: 0,
             current: vec![0.0; 2],
+            padded: Vec::new(),
             next: vec![0.0; 2],
             cache: TransitionCache::default(),
         }
@@ -180,7 +205,7 @@ impl LtiControllerModel {
     fn refresh_free_outputs(&mut self) {
         let (free, rest) = self.current.split_at_mut(2);
         free.fill(0.0);
-        if let (Some(ready), Some(x)) = (&self.ready, rest.get(..self.order)) {
+        if let (Some(ready), Some(x)) = (&self.ready, rest.get(..self.active)) {
             apply_columns(ready.c.as_slice(), x, &[], free);
         }
     }
@@ -201,9 +226,12 @@ impl Model for LtiControllerModel {
         if !k.is_finite() {
             return Err("the design gives a controller with non-finite entries".into());
         }
+        let active = active_states(k);
         self.order = n;
-        self.current = vec![0.0; 2 + n + 2 * m];
-        self.next = vec![0.0; 2 + n + 2 * m];
+        self.active = active;
+        self.current = vec![0.0; 2 + active + 2 * m];
+        self.next = vec![0.0; 2 + active + 2 * m];
+        self.padded = if active < n { vec![0.0; n] } else { Vec::new() };
         self.cache.clear();
         let ca = k.c() * k.a();
         let cb = k.c() * k.b();
@@ -211,6 +239,11 @@ impl Model for LtiControllerModel {
             a: k.a().clone(),
             b: k.b().clone(),
             c: k.c().clone(),
+            stepped: (
+                k.a().view((0, 0), (active, active)).into_owned(),
+                k.b().rows(0, active).into_owned(),
+                k.c().columns(0, active).into_owned(),
+            ),
             d: TwoRows::new(k.d()),
             output_rates: packed_columns(&[&ca, &cb, k.d()]),
             nominals,
@@ -219,14 +252,21 @@ impl Model for LtiControllerModel {
     }
 
     fn states(&self) -> &[f64] {
-        self.current.get(2..2 + self.order).unwrap_or(&[])
+        if self.active < self.order {
+            &self.padded
+        } else {
+            self.current.get(2..2 + self.order).unwrap_or(&[])
+        }
     }
 
     fn set_states(&mut self, states: &[f64]) -> Result<(), String> {
-        let n = self.order;
-        match self.current.get_mut(2..2 + n) {
-            Some(x) if states.len() == n => x.copy_from_slice(states),
+        let (n, active) = (self.order, self.active);
+        match self.current.get_mut(2..2 + active) {
+            Some(x) if states.len() == n => x.copy_from_slice(&states[..active]),
             _ => return Err(format!("{} states given, the controller has {n}", states.len())),
+        }
+        if active < n {
+            self.padded.copy_from_slice(states);
         }
         self.refresh_free_outputs();
         Ok(())
@@ -252,6 +292,7 @@ impl Model for LtiControllerModel {
         }
     }
 
+    #[inline]
     fn update_outputs(&self, _time: f64, values: &mut Values) {
         let Some(ready) = &self.ready else { return };
         let forced = ready.d.product(self.inputs.iter().map(|vr| values.real(*vr)));
@@ -277,9 +318,10 @@ impl Model for LtiControllerModel {
         rates.get(row).copied()
     }
 
+    #[inline]
     fn do_step(&mut self, _time: f64, step: f64, values: &Values) -> Result<(), String> {
         let ready = self.ready.as_ref().ok_or("the controller is not designed yet")?;
-        let (n, m) = (self.order, self.inputs.len());
+        let (n, m) = (self.active, self.inputs.len());
         if n == 0 {
             return Ok(());
         }
@@ -299,9 +341,10 @@ impl Model for LtiControllerModel {
             }
         }
         let transition = self.cache.try_get_or_compute(0, step, || {
-            let (g, s) = ramp_exosystem(&ready.b);
-            let transition = try_exosystem_transition(&ready.a, &g, &s, step)?;
-            Ok(PackedMatrix::stacked(&(&ready.c * &transition), &transition))
+            let (a, b, c) = &ready.stepped;
+            let (g, s) = ramp_exosystem(b);
+            let transition = try_exosystem_transition(a, &g, &s, step)?;
+            Ok(PackedMatrix::stacked(&(c * &transition), &transition))
         })?;
         // [x_c; m; dm/dt]; with held inputs the ramp columns multiply zeros and are left out.
         let z = &self.current[2..2 + n + if ramped { 2 * m } else { m }];
@@ -311,6 +354,9 @@ impl Model for LtiControllerModel {
             return Err("the controller state became non-finite".into());
         }
         std::mem::swap(&mut self.current, &mut self.next);
+        if let (Some(padded), Some(x)) = (self.padded.get_mut(..n), self.current.get(2..2 + n)) {
+            padded.copy_from_slice(x);
+        }
         Ok(())
     }
 }

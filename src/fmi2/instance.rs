@@ -241,6 +241,104 @@ mod registry {
 
 pub use registry::CAPACITY as MAX_INSTANCES;
 
+/// Models just built by `Model::initialize` (a controller's is its synthesis, 0.3 s for
+/// CentralizedHinf), keyed by everything initialize reads ("builds the model from its
+/// parameters"): the FMU, its resources folder and the value of every parameter (bit for bit);
+/// with the calculated parameters it wrote. An instance whose parameters equal those of a model
+/// built before, in any instance of the process (a restored FMU state, a reset, the next run of
+/// a sweep), takes a clone of that model and those values instead of building it again: the
+/// clone is the model initialize gives, so the run is bit for bit the same.
+mod built {
+    use super::{Causality, Model, Value, Values};
+    use std::cell::Cell;
+    use std::path::{Path, PathBuf};
+    use std::sync::Mutex;
+
+    /// Models kept (the last ones built; a controller's is a few kilobytes).
+    const CAPACITY: usize = 8;
+
+    struct Entry {
+        guid: &'static str,
+        resources: Option<PathBuf>,
+        /// The value of every parameter, in value-reference order.
+        key: Vec<Value>,
+        model: Box<dyn Model>,
+        /// (value reference, value) of every calculated parameter.
+        computed: Vec<(usize, Value)>,
+    }
+
+    static MODELS: Mutex<Vec<Entry>> = Mutex::new(Vec::new());
+
+    thread_local! {
+        /// `Model::initialize` runs on this thread (read by the tests; a Cell has no destructor,
+        /// so nothing is left registered when the library is unloaded).
+        static BUILDS: Cell<u64> = const { Cell::new(0) };
+    }
+
+    /// How many models `Model::initialize` built on the calling thread so far.
+    pub fn builds() -> u64 {
+        BUILDS.with(Cell::get)
+    }
+
+    /// Equal bit for bit (a Real compared by its bits: -0 is not 0, NaN is itself).
+    fn same(a: &Value, b: &Value) -> bool {
+        match (a, b) {
+            (Value::Real(x), Value::Real(y)) => x.to_bits() == y.to_bits(),
+            _ => a == b,
+        }
+    }
+
+    fn key(causalities: impl Iterator<Item = Causality>, values: &Values) -> Vec<Value> {
+        causalities.zip(values.slots()).filter(|(c, _)| *c == Causality::Parameter).map(|(_, v)| v).collect()
+    }
+
+    /// The model built for `values` (a clone of the one kept, or `build` run and its result
+    /// kept), with `values` given the computed values of that build.
+    pub fn model_for(
+        guid: &'static str,
+        resources: Option<&Path>,
+        causalities: &[Causality],
+        values: &mut Values,
+        build: impl FnOnce(&mut Values) -> Result<Box<dyn Model>, String>,
+    ) -> Result<Box<dyn Model>, String> {
+        let key = key(causalities.iter().copied(), values);
+        let models = MODELS.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        let found = models.iter().position(|e| {
+            e.guid == guid
+                && e.resources.as_deref() == resources
+                && e.key.len() == key.len()
+                && e.key.iter().zip(&key).all(|(a, b)| same(a, b))
+        });
+        if let Some(index) = found {
+            let entry = &models[index];
+            for (vr, value) in &entry.computed {
+                values.set(*vr, value.clone());
+            }
+            return Ok(entry.model.clone_box());
+        }
+        drop(models);
+        BUILDS.with(|b| b.set(b.get() + 1));
+        let model = build(values)?;
+        let computed = causalities
+            .iter()
+            .zip(values.slots())
+            .enumerate()
+            .filter(|(_, (c, _))| **c == Causality::CalculatedParameter)
+            .map(|(vr, (_, v))| (vr, v))
+            .collect();
+        let entry =
+            Entry { guid, resources: resources.map(Path::to_path_buf), key, model: model.clone_box(), computed };
+        let mut models = MODELS.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        if models.len() >= CAPACITY {
+            models.remove(0);
+        }
+        models.push(entry);
+        Ok(model)
+    }
+}
+
+pub use built::builds as model_builds;
+
 /// The importer's logger, with the instance name it logs under.
 struct Logger {
     callbacks: fmi2CallbackFunctions,
@@ -575,7 +673,8 @@ impl Instance {
 
     fn build_model(&mut self) -> Result<(), String> {
         if !self.model_ready {
-            self.model.initialize(&mut self.values).map_err(|e| format!("the parameters are refused: {e}"))?;
+            self.model = build(self.entry, self.resources.as_deref(), &mut self.values)
+                .map_err(|e| format!("the parameters are refused: {e}"))?;
             // A continuous-time FMU's modelDescription declares its states (Model Exchange's x,
             // state variables of both kinds): a model with another number cannot be served.
             let (built, declared) = (self.model.states().len(), self.info().states.len());
@@ -1142,11 +1241,11 @@ impl Instance {
             Some(model) => model.clone_box(),
             // A de-serialized snapshot carries data only: rebuild the model from its parameters.
             None => {
-                let mut model = new_model(self.entry, self.resources.as_deref());
-                if snapshot.model_ready {
-                    let mut values = snapshot.values.clone();
-                    model.initialize(&mut values)?;
-                }
+                let mut model = if snapshot.model_ready {
+                    build(self.entry, self.resources.as_deref(), &mut snapshot.values.clone())?
+                } else {
+                    new_model(self.entry, self.resources.as_deref())
+                };
                 model.set_states(&snapshot.states)?;
                 model.set_discrete_state(snapshot.discrete_state)?;
                 model
@@ -1186,6 +1285,21 @@ impl Instance {
         state::validate(self.info(), self.kind, &snapshot)?;
         Ok(self.keep_snapshot(snapshot))
     }
+}
+
+/// The model of the FMU type built for `values` by `Model::initialize`, or the clone of one built
+/// before for the same parameters and inputs ([`built`]); `values` gets what initialize computes.
+fn build(
+    entry: &'static ModelEntry,
+    resources: Option<&std::path::Path>,
+    values: &mut Values,
+) -> Result<Box<dyn Model>, String> {
+    let causalities: Vec<Causality> = entry.info.variables.iter().map(|v| v.causality).collect();
+    built::model_for(entry.info.guid, resources, &causalities, values, |values| {
+        let mut model = new_model(entry, resources);
+        model.initialize(values)?;
+        Ok(model)
+    })
 }
 
 /// A fresh model of the FMU type, told where its resources are.
