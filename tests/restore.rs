@@ -4,7 +4,7 @@
 //! continues bit for bit; a state whose parameters no model was built for gets its own design.
 //!
 //! One test function: the models kept are shared by the whole process, so that the counts are
-//! not disturbed by another test building or evicting models at the same time.
+//! not disturbed by another test building, evicting or freeing models at the same time.
 
 mod common;
 
@@ -107,4 +107,10 @@ fn a_restored_state_reuses_the_model_built_for_its_parameters() {
     assert_eq!(restore(&target, &changed_bytes), fmi2OK, "{}", target.last_message());
     assert_eq!(model_builds(), builds + 1, "a state of parameters no model is kept for is designed again");
     assert_eq!(run(&target, 50, 100), reference);
+
+    // Freeing the last instance frees the models kept (nothing is left when the library unloads).
+    drop((original, fresh, bare, other, changed, target));
+    let builds = model_builds();
+    let _again = Fmu::initialized(&INFO, &parameters, &[]);
+    assert_eq!(model_builds(), builds + 1, "the models kept are freed with the last instance");
 }

@@ -182,6 +182,13 @@ mod registry {
     const FREED: usize = 1;
     static SLOTS: [AtomicUsize; CAPACITY] = [const { AtomicUsize::new(EMPTY) }; CAPACITY];
     static WRITER: Mutex<()> = Mutex::new(());
+    /// The number of registered instances.
+    static LIVE: AtomicUsize = AtomicUsize::new(0);
+
+    /// How many instances are registered.
+    pub fn live() -> usize {
+        LIVE.load(Ordering::Acquire)
+    }
 
     /// The first slot to probe for `address` (Fibonacci hashing of the address without its
     /// alignment bits).
@@ -219,6 +226,7 @@ mod registry {
         for _ in 0..CAPACITY {
             if matches!(SLOTS[slot].load(Ordering::Relaxed), EMPTY | FREED) {
                 SLOTS[slot].store(address, Ordering::Release);
+                LIVE.fetch_add(1, Ordering::AcqRel);
                 return true;
             }
             slot = (slot + 1) % CAPACITY;
@@ -232,6 +240,7 @@ mod registry {
         match (address > FREED).then(|| find(address)).flatten() {
             Some(slot) => {
                 SLOTS[slot].store(FREED, Ordering::Release);
+                LIVE.fetch_sub(1, Ordering::AcqRel);
                 true
             }
             None => false,
@@ -247,7 +256,9 @@ pub use registry::CAPACITY as MAX_INSTANCES;
 /// with the calculated parameters it wrote. An instance whose parameters equal those of a model
 /// built before, in any instance of the process (a restored FMU state, a reset, the next run of
 /// a sweep), takes a clone of that model and those values instead of building it again: the
-/// clone is the model initialize gives, so the run is bit for bit the same.
+/// clone is the model initialize gives, so the run is bit for bit the same. They are kept while an
+/// instance lives: freeing the last one frees them, so that unloading the library leaves no
+/// memory behind.
 mod built {
     use super::{Causality, Model, Value, Values};
     use std::cell::Cell;
@@ -273,6 +284,12 @@ mod built {
         /// `Model::initialize` runs on this thread (read by the tests; a Cell has no destructor,
         /// so nothing is left registered when the library is unloaded).
         static BUILDS: Cell<u64> = const { Cell::new(0) };
+    }
+
+    /// Forgets every model kept.
+    pub fn clear() {
+        let models = std::mem::take(&mut *MODELS.lock().unwrap_or_else(|poisoned| poisoned.into_inner()));
+        drop(models);
     }
 
     /// How many models `Model::initialize` built on the calling thread so far.
@@ -515,6 +532,10 @@ impl Instance {
         if registry::remove(component as usize) {
             let mut instance = Box::from_raw(component as *mut Instance);
             instance.retire();
+            drop(instance);
+            if registry::live() == 0 {
+                built::clear();
+            }
         }
     }
 
