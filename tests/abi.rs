@@ -4,123 +4,45 @@
 use halfcar_fmu::fmi2::abi::*;
 use halfcar_fmu::fmi2::types::*;
 use halfcar_fmu::generated::halfcar as vr;
-use std::ffi::{c_char, c_void, CStr, CString};
+use std::ffi::CString;
 use std::ptr::{null, null_mut};
-use std::sync::Mutex;
 
-/// Messages logged to one instance: (status, category, message).
-type Log = Mutex<Vec<(fmi2Status, String, String)>>;
+mod common;
 
-extern "C" fn record(
-    env: *mut c_void,
-    _name: fmi2String,
-    status: fmi2Status,
-    category: fmi2String,
-    message: fmi2String,
-) {
-    // SAFETY: env is the &Log we handed to fmi2Instantiate; strings are NUL-terminated.
-    let log = unsafe { &*(env as *const Log) };
-    let text = |p: *const c_char| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned();
-    log.lock().unwrap().push((status, text(category), text(message)));
+use common::{callbacks, Fmu};
+
+/// A HalfCar co-simulation instance.
+fn halfcar() -> Fmu {
+    Fmu::new(&vr::INFO, fmi2CoSimulation)
 }
 
-/// An instance with a recording logger. The logger type of the standard is variadic, which
-/// stable Rust cannot define; a non-variadic function called with no extra arguments is what
-/// every ctypes-based importer (fmpy) passes as well.
-struct Fmu {
-    component: fmi2Component,
-    log: Box<Log>,
-}
-
-fn callbacks(log: &Log) -> fmi2CallbackFunctions {
-    fmi2CallbackFunctions {
-        // SAFETY: see the note on `Fmu`.
-        logger: Some(unsafe {
-            std::mem::transmute::<
-                *const (),
-                unsafe extern "C" fn(*mut c_void, fmi2String, fmi2Status, fmi2String, fmi2String, ...),
-            >(record as *const ())
-        }),
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: log as *const Log as *mut c_void,
-    }
-}
-
-impl Fmu {
-    fn try_new(guid: &str, kind: fmi2Type) -> (Option<Fmu>, Vec<String>) {
-        let log: Box<Log> = Box::default();
-        let functions = callbacks(&log);
-        let name = CString::new("test").unwrap();
-        let guid = CString::new(guid).unwrap();
-        let component = unsafe { fmi2Instantiate(name.as_ptr(), kind, guid.as_ptr(), null(), &functions, 0, 0) };
-        let messages = log.lock().unwrap().iter().map(|m| m.2.clone()).collect();
-        ((!component.is_null()).then_some(Fmu { component, log }), messages)
-    }
-
-    fn new() -> Fmu {
-        Fmu::try_new(halfcar_fmu::generated::halfcar::INFO.guid, fmi2CoSimulation).0.expect("instantiate")
-    }
-
-    fn initialized(parameters: &[(usize, f64)]) -> Fmu {
-        let fmu = Fmu::new();
-        unsafe {
-            assert_eq!(fmi2SetupExperiment(fmu.component, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
-            for (reference, value) in parameters {
-                assert_eq!(fmu.set_real(*reference, *value), fmi2OK);
-            }
-            assert_eq!(fmi2EnterInitializationMode(fmu.component), fmi2OK);
-            assert_eq!(fmi2ExitInitializationMode(fmu.component), fmi2OK);
+/// A HalfCar instance initialized with these Real parameters.
+fn initialized(parameters: &[(usize, f64)]) -> Fmu {
+    let fmu = halfcar();
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(fmu.component, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+        for (reference, value) in parameters {
+            assert_eq!(fmu.set_real(*reference, *value), fmi2OK);
         }
-        fmu
+        assert_eq!(fmi2EnterInitializationMode(fmu.component), fmi2OK);
+        assert_eq!(fmi2ExitInitializationMode(fmu.component), fmi2OK);
     }
-
-    fn set_real(&self, reference: usize, value: f64) -> fmi2Status {
-        let reference = reference as fmi2ValueReference;
-        unsafe { fmi2SetReal(self.component, &reference, 1, &value) }
-    }
-
-    fn real(&self, reference: usize) -> f64 {
-        let reference = reference as fmi2ValueReference;
-        let mut value = f64::NAN;
-        assert_eq!(unsafe { fmi2GetReal(self.component, &reference, 1, &mut value) }, fmi2OK);
-        value
-    }
-
-    fn step(&self, time: f64, step: f64) -> fmi2Status {
-        unsafe { fmi2DoStep(self.component, time, step, 1) }
-    }
-
-    /// Steps from `from` for `count` steps and returns x_b and phi after each.
-    fn run(&self, from: f64, step: f64, count: usize) -> Vec<(f64, f64)> {
-        (0..count)
-            .map(|i| {
-                assert_eq!(self.step(from + i as f64 * step, step), fmi2OK);
-                (self.real(vr::X_B), self.real(vr::PHI))
-            })
-            .collect()
-    }
-
-    /// The last error message, which must be in category logStatusError.
-    fn last_error(&self) -> String {
-        let log = self.log.lock().unwrap();
-        let (status, category, message) = log.last().cloned().expect("a logged message");
-        assert_eq!(status, fmi2Error);
-        assert_eq!(category, "logStatusError");
-        message
-    }
+    fmu
 }
 
-impl Drop for Fmu {
-    fn drop(&mut self) {
-        unsafe { fmi2FreeInstance(self.component) };
-    }
+/// Steps from `from` for `count` steps and returns x_b and phi after each.
+fn run(fmu: &Fmu, from: f64, step: f64, count: usize) -> Vec<(f64, f64)> {
+    (0..count)
+        .map(|i| {
+            assert_eq!(fmu.step(from + i as f64 * step, step), fmi2OK);
+            (fmu.real(vr::X_B), fmu.real(vr::PHI))
+        })
+        .collect()
 }
 
 #[test]
 fn do_step_before_initialization_is_refused() {
-    let fmu = Fmu::new();
+    let fmu = halfcar();
     assert_eq!(fmu.step(0.0, 1e-3), fmi2Error);
     assert!(fmu.last_error().contains("fmi2DoStep is not allowed in state Instantiated"), "{}", fmu.last_error());
     // Nothing is lost: the instance still initializes and steps.
@@ -133,7 +55,7 @@ fn do_step_before_initialization_is_refused() {
 
 #[test]
 fn calls_out_of_sequence_are_refused() {
-    let fmu = Fmu::initialized(&[]);
+    let fmu = initialized(&[]);
     unsafe {
         assert_eq!(fmi2EnterInitializationMode(fmu.component), fmi2Error);
         assert_eq!(fmi2SetupExperiment(fmu.component, 0, 0.0, 0.0, 0, 0.0), fmi2Error);
@@ -153,7 +75,7 @@ fn null_component_and_null_arguments_are_refused() {
         assert_eq!(fmi2GetReal(null_mut(), &reference, 1, &mut value), fmi2Error);
         assert_eq!(fmi2Reset(null_mut()), fmi2Error);
         fmi2FreeInstance(null_mut());
-        let fmu = Fmu::initialized(&[]);
+        let fmu = initialized(&[]);
         assert_eq!(fmi2GetReal(fmu.component, null(), 1, &mut value), fmi2Error);
         assert!(fmu.last_error().contains("argument 'vr' is a null pointer"));
         assert_eq!(fmi2GetReal(fmu.component, &reference, 1, null_mut()), fmi2Error);
@@ -171,7 +93,7 @@ fn null_component_and_null_arguments_are_refused() {
 
 #[test]
 fn bad_values_are_refused_and_nothing_is_stored() {
-    let fmu = Fmu::new();
+    let fmu = halfcar();
     let cases: [(usize, f64, &str); 5] = [
         (vr::M_B, -1.0, "out of range"),
         (vr::M_B, 0.0, "out of range"),
@@ -199,7 +121,7 @@ fn bad_values_are_refused_and_nothing_is_stored() {
 
 #[test]
 fn wrong_variables_and_types_are_refused() {
-    let fmu = Fmu::initialized(&[]);
+    let fmu = initialized(&[]);
     assert_eq!(fmu.set_real(vr::X_B, 1.0), fmi2Error);
     assert!(fmu.last_error().contains("cannot set output 'x_b'"));
     assert_eq!(fmu.set_real(vr::M_B, 1500.0), fmi2Error);
@@ -227,22 +149,21 @@ fn wrong_variables_and_types_are_refused() {
 
 #[test]
 fn instantiate_refuses_a_wrong_guid_and_model_exchange_where_it_is_not_offered() {
-    let (fmu, log) = Fmu::try_new("{00000000-0000-0000-0000-000000000000}", fmi2CoSimulation);
-    assert!(fmu.is_none());
+    let log = Fmu::instantiate(&vr::INFO, fmi2CoSimulation, "{00000000-0000-0000-0000-000000000000}", None)
+        .err()
+        .expect("a wrong GUID is refused");
     assert!(log.iter().any(|m| m.contains("GUID mismatch")), "{log:?}");
     // Every continuous-time model offers Model Exchange, with states or (a static controller)
     // without; the sampled-data UKF_STC is co-simulation only and says so.
     let mut co_simulation_only = Vec::new();
     for entry in halfcar_fmu::models::MODELS {
         let id = entry.info.model_identifier;
-        let (fmu, log) = Fmu::try_new(entry.info.guid, fmi2ModelExchange);
+        let instance = Fmu::instantiate(entry.info, fmi2ModelExchange, entry.info.guid, None);
         if entry.info.model_exchange {
-            assert!(fmu.is_some(), "{id}: {log:?}");
+            assert!(instance.is_ok(), "{id}: {:?}", instance.err());
         } else {
-            assert!(
-                fmu.is_none() && log.iter().any(|m| m.contains("does not support Model Exchange")),
-                "{id}: {log:?}"
-            );
+            let log = instance.err().expect("refused");
+            assert!(log.iter().any(|m| m.contains("does not support Model Exchange")), "{id}: {log:?}");
             assert!(entry.info.states.is_empty(), "{id}");
             co_simulation_only.push(id);
         }
@@ -252,13 +173,13 @@ fn instantiate_refuses_a_wrong_guid_and_model_exchange_where_it_is_not_offered()
 
 #[test]
 fn restored_fmu_state_continues_bit_for_bit() {
-    let fmu = Fmu::initialized(&[]);
-    fmu.run(0.0, 1e-3, 2900);
+    let fmu = initialized(&[]);
+    run(&fmu, 0.0, 1e-3, 2900);
     let mut state: fmi2FMUstate = null_mut();
     assert_eq!(unsafe { fmi2GetFMUstate(fmu.component, &mut state) }, fmi2OK);
-    let first = fmu.run(2.9, 1e-3, 400);
+    let first = run(&fmu, 2.9, 1e-3, 400);
     assert_eq!(unsafe { fmi2SetFMUstate(fmu.component, state) }, fmi2OK);
-    let second = fmu.run(2.9, 1e-3, 400);
+    let second = run(&fmu, 2.9, 1e-3, 400);
     assert_eq!(first, second);
     assert!(first.iter().any(|(x_b, _)| x_b.abs() > 1e-3), "the bump must be inside the compared run");
 
@@ -267,7 +188,7 @@ fn restored_fmu_state_continues_bit_for_bit() {
     assert_eq!(unsafe { fmi2SerializedFMUstateSize(fmu.component, state, &mut size) }, fmi2OK);
     let mut bytes = vec![0 as fmi2Byte; size];
     assert_eq!(unsafe { fmi2SerializeFMUstate(fmu.component, state, bytes.as_mut_ptr(), size) }, fmi2OK);
-    let other = Fmu::initialized(&[]);
+    let other = initialized(&[]);
     let mut restored: fmi2FMUstate = null_mut();
     unsafe {
         assert_eq!(fmi2DeSerializeFMUstate(other.component, bytes.as_ptr(), size, &mut restored), fmi2OK);
@@ -275,13 +196,13 @@ fn restored_fmu_state_continues_bit_for_bit() {
         assert_eq!(fmi2FreeFMUstate(other.component, &mut restored), fmi2OK);
         assert!(restored.is_null());
     }
-    assert_eq!(other.run(2.9, 1e-3, 400), first);
+    assert_eq!(run(&other, 2.9, 1e-3, 400), first);
     unsafe { assert_eq!(fmi2FreeFMUstate(fmu.component, &mut state), fmi2OK) };
 }
 
 #[test]
 fn broken_or_foreign_serialized_states_are_refused() {
-    let fmu = Fmu::initialized(&[]);
+    let fmu = initialized(&[]);
     let mut state: fmi2FMUstate = null_mut();
     let mut size = 0;
     unsafe {
@@ -319,10 +240,10 @@ fn broken_or_foreign_serialized_states_are_refused() {
 
 #[test]
 fn reset_then_rerun_equals_a_fresh_instance() {
-    let fresh = Fmu::initialized(&[(vr::BUMP_HEIGHT, 0.05)]);
-    let expected = fresh.run(0.0, 1e-2, 400);
-    let reused = Fmu::initialized(&[(vr::BUMP_HEIGHT, 0.08), (vr::SPEED, 10.0)]);
-    reused.run(0.0, 1e-2, 350);
+    let fresh = initialized(&[(vr::BUMP_HEIGHT, 0.05)]);
+    let expected = run(&fresh, 0.0, 1e-2, 400);
+    let reused = initialized(&[(vr::BUMP_HEIGHT, 0.08), (vr::SPEED, 10.0)]);
+    run(&reused, 0.0, 1e-2, 350);
     unsafe {
         assert_eq!(fmi2Reset(reused.component), fmi2OK);
         assert_eq!(fmi2SetupExperiment(reused.component, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
@@ -332,16 +253,16 @@ fn reset_then_rerun_equals_a_fresh_instance() {
         assert_eq!(fmi2EnterInitializationMode(reused.component), fmi2OK);
         assert_eq!(fmi2ExitInitializationMode(reused.component), fmi2OK);
     }
-    assert_eq!(reused.run(0.0, 1e-2, 400), expected);
+    assert_eq!(run(&reused, 0.0, 1e-2, 400), expected);
 }
 
 #[test]
 fn instances_on_two_threads_are_independent() {
     let serial: Vec<Vec<(f64, f64)>> =
-        [0.1, 0.05].iter().map(|h| Fmu::initialized(&[(vr::BUMP_HEIGHT, *h)]).run(0.0, 1e-3, 4000)).collect();
+        [0.1, 0.05].iter().map(|h| run(&initialized(&[(vr::BUMP_HEIGHT, *h)]), 0.0, 1e-3, 4000)).collect();
     let threads: Vec<_> = [0.1, 0.05]
         .into_iter()
-        .map(|h| std::thread::spawn(move || Fmu::initialized(&[(vr::BUMP_HEIGHT, h)]).run(0.0, 1e-3, 4000)))
+        .map(|h| std::thread::spawn(move || run(&initialized(&[(vr::BUMP_HEIGHT, h)]), 0.0, 1e-3, 4000)))
         .collect();
     let parallel: Vec<Vec<(f64, f64)>> = threads.into_iter().map(|t| t.join().unwrap()).collect();
     assert_eq!(serial, parallel);
@@ -353,7 +274,7 @@ fn instances_on_two_threads_are_independent() {
 
 #[test]
 fn outputs_follow_inputs_before_the_step() {
-    let fmu = Fmu::initialized(&[]);
+    let fmu = initialized(&[]);
     // a_b depends directly on u1 + u2 (eq. 3, B row 8 = 1/m_b).
     assert_eq!(fmu.set_real(vr::U1, 1000.0), fmi2OK);
     assert_eq!(fmu.set_real(vr::U2, 794.01), fmi2OK);
@@ -364,7 +285,7 @@ fn outputs_follow_inputs_before_the_step() {
 
 #[test]
 fn debug_logging_categories_are_checked() {
-    let fmu = Fmu::initialized(&[]);
+    let fmu = initialized(&[]);
     let known = CString::new("logEvents").unwrap();
     let unknown = CString::new("logNothing").unwrap();
     unsafe {
@@ -379,8 +300,7 @@ fn debug_logging_categories_are_checked() {
 
 #[test]
 fn model_exchange_follows_its_state_machine_and_checks_its_arguments() {
-    let (fmu, _) = Fmu::try_new(halfcar_fmu::generated::halfcar::INFO.guid, fmi2ModelExchange);
-    let fmu = fmu.expect("HalfCar offers Model Exchange");
+    let fmu = Fmu::new(&vr::INFO, fmi2ModelExchange);
     let c = fmu.component;
     let mut info = fmi2EventInfo::default();
     let mut x = [0.0; 10];
@@ -429,8 +349,8 @@ fn model_exchange_follows_its_state_machine_and_checks_its_arguments() {
 
 #[test]
 fn derivative_variables_read_like_fmi2_get_derivatives() {
-    let fmu = Fmu::initialized(&[(vr::U1, 500.0)]);
-    fmu.run(0.0, 1e-3, 3010); // on the bump
+    let fmu = initialized(&[(vr::U1, 500.0)]);
+    run(&fmu, 0.0, 1e-3, 3010); // on the bump
     let references: Vec<usize> = halfcar_fmu::generated::halfcar::INFO.derivatives.to_vec();
     let derivative_values: Vec<f64> = references.iter().map(|r| fmu.real(*r)).collect();
     // dx/dt of x_b is v_b, of v_b the body acceleration output a_b.

@@ -20,6 +20,10 @@ use std::ffi::CString;
 use std::ptr::{null, null_mut};
 use std::time::{Duration, Instant};
 
+mod common;
+
+use common::{resources, silent_callbacks};
+
 const CALLS_PER_FMU: usize = 100_000;
 const CALL_BOUND: Duration = Duration::from_secs(10);
 /// The FMUs whose model is expensive to build (a synthesis, or a PID design of ~10 ms), and how
@@ -171,16 +175,9 @@ struct Sequence {
 }
 
 fn instantiate(info: &ModelInfo, cs: bool) -> fmi2Component {
-    let functions = fmi2CallbackFunctions {
-        logger: None,
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: null_mut(),
-    };
+    let functions = silent_callbacks();
     let id = info.model_identifier;
-    let resources =
-        CString::new(format!("file://{}/src/interface/resources/{id}", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let resources = resources(id);
     let (name, guid) = (CString::new("random").unwrap(), CString::new(info.guid).unwrap());
     let kind = if cs { fmi2CoSimulation } else { fmi2ModelExchange };
     let c = unsafe { fmi2Instantiate(name.as_ptr(), kind, guid.as_ptr(), resources.as_ptr(), &functions, 0, 0) };

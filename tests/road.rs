@@ -14,10 +14,12 @@ use halfcar_fmu::halfcar::HalfCarModel;
 use halfcar_fmu::interface::fmus::profile_kind;
 use halfcar_fmu::model::Model;
 use halfcar_fmu::road::RoadModel;
-use std::ffi::{c_char, c_void, CStr, CString};
+use std::ffi::CString;
 use std::path::{Path, PathBuf};
-use std::ptr::null;
-use std::sync::Mutex;
+
+mod common;
+
+use common::Fmu;
 
 const RESOURCES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/src/interface/resources/Road");
 
@@ -339,75 +341,11 @@ fn nonsense_is_refused_with_the_reason() {
 // Through the C ABI: resources, logged errors, Model Exchange
 // ---------------------------------------------------------------------------------------------
 
-type Log = Mutex<Vec<(fmi2Status, String, String)>>;
-
-extern "C" fn record(env: *mut c_void, _: fmi2String, status: fmi2Status, category: fmi2String, message: fmi2String) {
-    // SAFETY: env is the &Log handed to fmi2Instantiate; the strings are NUL-terminated.
-    let log = unsafe { &*(env as *const Log) };
-    let text = |p: *const c_char| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned();
-    log.lock().unwrap().push((status, text(category), text(message)));
-}
-
-struct Fmu {
-    c: fmi2Component,
-    log: Box<Log>,
-}
-
-impl Fmu {
-    /// A Road instance with fmuResourceLocation `location` (None: null).
-    fn new(kind: fmi2Type, location: Option<&str>) -> Fmu {
-        let log: Box<Log> = Box::default();
-        let functions = fmi2CallbackFunctions {
-            // SAFETY: a non-variadic logger called without extra arguments, as ctypes importers pass.
-            logger: Some(unsafe {
-                std::mem::transmute::<
-                    *const (),
-                    unsafe extern "C" fn(*mut c_void, fmi2String, fmi2Status, fmi2String, fmi2String, ...),
-                >(record as *const ())
-            }),
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: &*log as *const Log as *mut c_void,
-        };
-        let guid = CString::new(rv::INFO.guid).unwrap();
-        let location = location.map(|l| CString::new(l).unwrap());
-        let location_ptr = location.as_ref().map_or(null(), |l| l.as_ptr());
-        let c = unsafe { fmi2Instantiate(c"road".as_ptr(), kind, guid.as_ptr(), location_ptr, &functions, 0, 0) };
-        assert!(!c.is_null(), "instantiate: {:?}", log.lock().unwrap());
-        Fmu { c, log }
-    }
-
-    fn set_integer(&self, vr: usize, value: i32) {
-        let vr = vr as fmi2ValueReference;
-        assert_eq!(unsafe { fmi2SetInteger(self.c, &vr, 1, &value) }, fmi2OK);
-    }
-
-    fn set_string(&self, vr: usize, value: &str) {
-        let vr = vr as fmi2ValueReference;
-        let text = CString::new(value).unwrap();
-        assert_eq!(unsafe { fmi2SetString(self.c, &vr, 1, &text.as_ptr()) }, fmi2OK);
-    }
-
-    fn reals(&self, vrs: &[usize]) -> Vec<f64> {
-        let vrs: Vec<fmi2ValueReference> = vrs.iter().map(|v| *v as fmi2ValueReference).collect();
-        let mut out = vec![f64::NAN; vrs.len()];
-        assert_eq!(unsafe { fmi2GetReal(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }, fmi2OK);
-        out
-    }
-
-    fn last_error(&self) -> String {
-        let log = self.log.lock().unwrap();
-        let (status, category, message) = log.last().cloned().expect("a logged message");
-        assert_eq!((status, category.as_str()), (fmi2Error, "logStatusError"));
-        message
-    }
-}
-
-impl Drop for Fmu {
-    fn drop(&mut self) {
-        unsafe { fmi2FreeInstance(self.c) };
-    }
+/// A Road instance with fmuResourceLocation `location` (None: null).
+fn road(kind: fmi2Type, location: Option<&str>) -> Fmu {
+    let location = location.map(|l| CString::new(l).unwrap());
+    Fmu::instantiate(&rv::INFO, kind, rv::INFO.guid, location.as_deref())
+        .unwrap_or_else(|log| panic!("instantiate: {log:?}"))
 }
 
 /// A file URI of `path` with every byte outside the unreserved set percent-encoded.
@@ -431,41 +369,41 @@ fn a_table_is_read_from_the_resources_folder_and_a_bad_one_logged_without_losing
     std::fs::write(folder.join("mine.csv"), text).unwrap();
     std::fs::write(folder.join("broken.csv"), "0,0\n1,2,3\n").unwrap();
     let expected = TableProfile::from_csv(text).unwrap();
-    let fmu = Fmu::new(fmi2CoSimulation, Some(&file_uri(&folder)));
+    let fmu = road(fmi2CoSimulation, Some(&file_uri(&folder)));
     unsafe {
-        assert_eq!(fmi2SetupExperiment(fmu.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
-        fmu.set_integer(rv::PROFILE, profile_kind::TABLE);
-        fmu.set_string(rv::TABLE_FILE, "broken.csv");
-        assert_eq!(fmi2EnterInitializationMode(fmu.c), fmi2OK);
-        assert_eq!(fmi2ExitInitializationMode(fmu.c), fmi2Error);
+        assert_eq!(fmi2SetupExperiment(fmu.component, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+        assert_eq!(fmu.set_integer(rv::PROFILE, profile_kind::TABLE), fmi2OK);
+        assert_eq!(fmu.set_string(rv::TABLE_FILE, "broken.csv"), fmi2OK);
+        assert_eq!(fmi2EnterInitializationMode(fmu.component), fmi2OK);
+        assert_eq!(fmi2ExitInitializationMode(fmu.component), fmi2Error);
         let message = fmu.last_error();
         assert!(message.starts_with("fmi2ExitInitializationMode: the parameters are refused"), "{message}");
         assert!(message.contains("broken.csv: line 2: 3 fields, expected two (distance, height)"), "{message}");
         // nothing lost: another file, and the instance initializes
-        fmu.set_string(rv::TABLE_FILE, "mine.csv");
-        assert_eq!(fmi2ExitInitializationMode(fmu.c), fmi2OK);
+        assert_eq!(fmu.set_string(rv::TABLE_FILE, "mine.csv"), fmi2OK);
+        assert_eq!(fmi2ExitInitializationMode(fmu.component), fmi2OK);
         let (v, wheelbase) = (60.0 / 3.6, 1.271 + 1.71299);
         let mut t = 0.0;
         for _ in 0..500 {
-            assert_eq!(fmi2DoStep(fmu.c, t, 1e-3, 1), fmi2OK);
+            assert_eq!(fmi2DoStep(fmu.component, t, 1e-3, 1), fmi2OK);
             t += 1e-3;
             let got = fmu.reals(&[rv::ROAD_FRONT, rv::ROAD_REAR]);
             assert_eq!(got, [expected.height(v * t), expected.height(v * t - wheelbase)]);
             let vrs = [rv::ROAD_FRONT as fmi2ValueReference, rv::ROAD_REAR as fmi2ValueReference];
             let mut rates = [0.0; 2];
             assert_eq!(
-                fmi2GetRealOutputDerivatives(fmu.c, vrs.as_ptr(), 2, [1, 1].as_ptr(), rates.as_mut_ptr()),
+                fmi2GetRealOutputDerivatives(fmu.component, vrs.as_ptr(), 2, [1, 1].as_ptr(), rates.as_mut_ptr()),
                 fmi2OK
             );
             assert_eq!(rates, [v * expected.slope(v * t), v * expected.slope(v * t - wheelbase)]);
         }
     }
     // without a resources folder a relative name cannot be found, and the log says why
-    let fmu = Fmu::new(fmi2CoSimulation, None);
+    let fmu = road(fmi2CoSimulation, None);
     unsafe {
-        fmu.set_integer(rv::PROFILE, profile_kind::TABLE);
-        assert_eq!(fmi2EnterInitializationMode(fmu.c), fmi2OK);
-        assert_eq!(fmi2ExitInitializationMode(fmu.c), fmi2Error);
+        assert_eq!(fmu.set_integer(rv::PROFILE, profile_kind::TABLE), fmi2OK);
+        assert_eq!(fmi2EnterInitializationMode(fmu.component), fmi2OK);
+        assert_eq!(fmi2ExitInitializationMode(fmu.component), fmi2Error);
         assert!(fmu.last_error().contains("no file location of it (fmuResourceLocation)"), "{}", fmu.last_error());
     }
     std::fs::remove_dir_all(&folder).unwrap();
@@ -473,7 +411,7 @@ fn a_table_is_read_from_the_resources_folder_and_a_bad_one_logged_without_losing
 
 #[test]
 fn model_exchange_without_states_announces_when_each_wheel_meets_the_bump() {
-    let fmu = Fmu::new(fmi2ModelExchange, None);
+    let fmu = road(fmi2ModelExchange, None);
     let (v, wheelbase) = (60.0 / 3.6, 1.271 + 1.71299);
     let bump = |t: f64| {
         let s = v * t - v * 3.0;
@@ -486,28 +424,28 @@ fn model_exchange_without_states_announces_when_each_wheel_meets_the_bump() {
     let mut info = fmi2EventInfo::default();
     let mut events = Vec::new();
     unsafe {
-        assert_eq!(fmi2SetupExperiment(fmu.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
-        assert_eq!(fmi2EnterInitializationMode(fmu.c), fmi2OK);
-        assert_eq!(fmi2ExitInitializationMode(fmu.c), fmi2OK);
-        assert_eq!(fmi2GetContinuousStates(fmu.c, std::ptr::null_mut(), 0), fmi2OK);
-        assert_eq!(fmi2GetDerivatives(fmu.c, std::ptr::null_mut(), 0), fmi2OK);
+        assert_eq!(fmi2SetupExperiment(fmu.component, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+        assert_eq!(fmi2EnterInitializationMode(fmu.component), fmi2OK);
+        assert_eq!(fmi2ExitInitializationMode(fmu.component), fmi2OK);
+        assert_eq!(fmi2GetContinuousStates(fmu.component, std::ptr::null_mut(), 0), fmi2OK);
+        assert_eq!(fmi2GetDerivatives(fmu.component, std::ptr::null_mut(), 0), fmi2OK);
         loop {
-            assert_eq!(fmi2NewDiscreteStates(fmu.c, &mut info), fmi2OK);
+            assert_eq!(fmi2NewDiscreteStates(fmu.component, &mut info), fmi2OK);
             if info.nextEventTimeDefined == fmi2False {
                 break;
             }
             events.push(info.nextEventTime);
-            assert_eq!(fmi2EnterContinuousTimeMode(fmu.c), fmi2OK);
+            assert_eq!(fmi2EnterContinuousTimeMode(fmu.component), fmi2OK);
             // the integrator stops just before the event, then at it
             for t in [info.nextEventTime - 1e-4, info.nextEventTime] {
-                assert_eq!(fmi2SetTime(fmu.c, t), fmi2OK);
+                assert_eq!(fmi2SetTime(fmu.component, t), fmi2OK);
                 let got = fmu.reals(&[rv::ROAD_FRONT, rv::ROAD_REAR]);
                 assert!((got[0] - bump(t)).abs() < 1e-15 && (got[1] - bump(t - wheelbase / v)).abs() < 1e-15, "{t}");
             }
-            assert_eq!(fmi2EnterEventMode(fmu.c), fmi2OK);
+            assert_eq!(fmi2EnterEventMode(fmu.component), fmi2OK);
         }
-        assert_eq!(fmi2EnterContinuousTimeMode(fmu.c), fmi2OK);
-        assert_eq!(fmi2SetContinuousStates(fmu.c, [0.0].as_ptr(), 1), fmi2Error);
+        assert_eq!(fmi2EnterContinuousTimeMode(fmu.component), fmi2OK);
+        assert_eq!(fmi2SetContinuousStates(fmu.component, [0.0].as_ptr(), 1), fmi2Error);
         assert!(fmu.last_error().contains("1 continuous states given, Road has 0"), "{}", fmu.last_error());
     }
     let length_time = 0.5 / v;

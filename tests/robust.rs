@@ -7,143 +7,38 @@ use halfcar_fmu::fmi2::abi::*;
 use halfcar_fmu::fmi2::types::*;
 use halfcar_fmu::fmi2::variables::{Causality, ModelInfo, VarType};
 use halfcar_fmu::models::MODELS;
-use std::ffi::{c_char, c_void, CStr, CString};
-use std::ptr::null_mut;
+use std::ffi::CString;
 use std::sync::mpsc;
-use std::sync::Mutex;
 use std::time::Duration;
 
-type Log = Mutex<Vec<String>>;
+mod common;
 
-extern "C" fn record(
-    env: *mut c_void,
-    _name: fmi2String,
-    _status: fmi2Status,
-    _category: fmi2String,
-    message: fmi2String,
-) {
-    // SAFETY: env is the &Log handed to fmi2Instantiate; the message is NUL-terminated.
-    let log = unsafe { &*(env as *const Log) };
-    let text = unsafe { CStr::from_ptr(message as *const c_char) }.to_string_lossy().into_owned();
-    log.lock().unwrap().push(text);
-}
-
-/// An instance with a recording logger (a non-variadic logger, as in tests/abi.rs).
-struct Fmu {
-    c: fmi2Component,
-    log: Box<Log>,
-    info: &'static ModelInfo,
-}
-
-// The component is used by one thread at a time (moved into the timed thread and back).
-unsafe impl Send for Fmu {}
-
-fn info(id: &str) -> &'static ModelInfo {
-    MODELS.iter().find(|m| m.info.model_identifier == id).expect("a model").info
-}
+use common::{info, silent_callbacks, Fmu, Variable};
 
 fn vr(info: &ModelInfo, name: &str) -> fmi2ValueReference {
-    info.index_of(name).unwrap_or_else(|| panic!("{} has no {name}", info.model_identifier)) as fmi2ValueReference
+    name.reference(info)
 }
 
-impl Fmu {
-    fn new(info: &'static ModelInfo, kind: fmi2Type) -> Fmu {
-        let log: Box<Log> = Box::default();
-        let functions = fmi2CallbackFunctions {
-            logger: Some(unsafe {
-                std::mem::transmute::<
-                    *const (),
-                    unsafe extern "C" fn(*mut c_void, fmi2String, fmi2Status, fmi2String, fmi2String, ...),
-                >(record as *const ())
-            }),
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: &*log as *const Log as *mut c_void,
-        };
-        let id = info.model_identifier;
-        let resources =
-            CString::new(format!("file://{}/src/interface/resources/{id}", env!("CARGO_MANIFEST_DIR"))).unwrap();
-        let (name, guid) = (CString::new("robust").unwrap(), CString::new(info.guid).unwrap());
-        let c = unsafe { fmi2Instantiate(name.as_ptr(), kind, guid.as_ptr(), resources.as_ptr(), &functions, 0, 0) };
-        assert!(!c.is_null(), "{id}");
-        Fmu { c, log, info }
+/// Set up and in Initialization Mode.
+fn initializing(info: &'static ModelInfo, kind: fmi2Type) -> Fmu {
+    let fmu = Fmu::new(info, kind);
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(fmu.component, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+        assert_eq!(fmi2EnterInitializationMode(fmu.component), fmi2OK);
     }
-
-    /// Set up and in Initialization Mode.
-    fn initializing(info: &'static ModelInfo, kind: fmi2Type) -> Fmu {
-        let fmu = Fmu::new(info, kind);
-        unsafe {
-            assert_eq!(fmi2SetupExperiment(fmu.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
-            assert_eq!(fmi2EnterInitializationMode(fmu.c), fmi2OK);
-        }
-        fmu
-    }
-
-    fn initialized(info: &'static ModelInfo, kind: fmi2Type) -> Fmu {
-        let fmu = Fmu::initializing(info, kind);
-        assert_eq!(unsafe { fmi2ExitInitializationMode(fmu.c) }, fmi2OK, "{}: {:?}", info.model_identifier, fmu.log);
-        fmu
-    }
-
-    fn set(&self, name: &str, value: f64) -> fmi2Status {
-        let r = vr(self.info, name);
-        unsafe { fmi2SetReal(self.c, &r, 1, &value) }
-    }
-
-    fn set_integer(&self, name: &str, value: fmi2Integer) -> fmi2Status {
-        let r = vr(self.info, name);
-        unsafe { fmi2SetInteger(self.c, &r, 1, &value) }
-    }
-
-    fn get(&self, name: &str) -> (fmi2Status, f64) {
-        let r = vr(self.info, name);
-        let mut value = 0.0;
-        (unsafe { fmi2GetReal(self.c, &r, 1, &mut value) }, value)
-    }
-
-    fn last(&self) -> String {
-        self.log.lock().unwrap().last().cloned().unwrap_or_default()
-    }
-
-    /// No message of a caught panic was ever logged.
-    fn assert_no_panic(&self) {
-        let log = self.log.lock().unwrap();
-        assert!(!log.iter().any(|m| m.contains("internal error")), "{}: {log:?}", self.info.model_identifier);
-    }
-
-    fn serialize(&self) -> Vec<u8> {
-        let mut state: fmi2FMUstate = null_mut();
-        let mut size = 0;
-        unsafe {
-            assert_eq!(fmi2GetFMUstate(self.c, &mut state), fmi2OK);
-            assert_eq!(fmi2SerializedFMUstateSize(self.c, state, &mut size), fmi2OK);
-            let mut bytes = vec![0u8; size];
-            assert_eq!(fmi2SerializeFMUstate(self.c, state, bytes.as_mut_ptr() as *mut fmi2Byte, size), fmi2OK);
-            assert_eq!(fmi2FreeFMUstate(self.c, &mut state), fmi2OK);
-            bytes
-        }
-    }
-
-    /// fmi2DeSerializeFMUstate then fmi2SetFMUstate: the status of the first refusal.
-    fn restore(&self, bytes: &[u8]) -> fmi2Status {
-        let mut state: fmi2FMUstate = null_mut();
-        unsafe {
-            let status = fmi2DeSerializeFMUstate(self.c, bytes.as_ptr() as *const fmi2Byte, bytes.len(), &mut state);
-            if status != fmi2OK {
-                return status;
-            }
-            let status = fmi2SetFMUstate(self.c, state);
-            assert_eq!(fmi2FreeFMUstate(self.c, &mut state), fmi2OK);
-            status
-        }
-    }
+    fmu
 }
 
-impl Drop for Fmu {
-    fn drop(&mut self) {
-        unsafe { fmi2FreeInstance(self.c) };
-    }
+fn initialized(info: &'static ModelInfo, kind: fmi2Type) -> Fmu {
+    let fmu = initializing(info, kind);
+    assert_eq!(fmu.exit_initialization(), fmi2OK, "{}: {:?}", info.model_identifier, fmu.log);
+    fmu
+}
+
+/// No message of a caught panic was ever logged.
+fn assert_no_panic(fmu: &Fmu) {
+    let log = fmu.log.lock().unwrap();
+    assert!(!log.iter().any(|m| m.2.contains("internal error")), "{}: {log:?}", fmu.info.model_identifier);
 }
 
 /// Runs `call` on another thread and fails the test if it does not return within 20 s.
@@ -163,16 +58,17 @@ const DYNAMIC: [&str; 6] =
 fn a_step_longer_than_the_system_can_be_computed_over_is_refused_at_once() {
     for entry in MODELS {
         let info = entry.info;
-        let fmu = Fmu::initialized(info, fmi2CoSimulation);
-        let (status, fmu) = timed(info.model_identifier, move || (unsafe { fmi2DoStep(fmu.c, 0.0, 1e40, 1) }, fmu));
+        let fmu = initialized(info, fmi2CoSimulation);
+        let (status, fmu) =
+            timed(info.model_identifier, move || (unsafe { fmi2DoStep(fmu.component, 0.0, 1e40, 1) }, fmu));
         if DYNAMIC.contains(&info.model_identifier) {
             assert_eq!(status, fmi2Error, "{}", info.model_identifier);
-            let message = fmu.last();
+            let message = fmu.last_message();
             assert!(message.contains("too long for the system's time scales"), "{}: {message}", info.model_identifier);
         }
         // Whatever the answer, the instance is still served.
-        assert_eq!(unsafe { fmi2Reset(fmu.c) }, fmi2OK);
-        fmu.assert_no_panic();
+        assert_eq!(unsafe { fmi2Reset(fmu.component) }, fmi2OK);
+        assert_no_panic(&fmu);
     }
 }
 
@@ -181,14 +77,14 @@ fn plant_parameters_whose_model_cannot_be_computed_are_refused_before_the_first_
     let info = info("HalfCar");
     for (name, value) in [("c_sf", 1e44), ("m_wf", 1e-38)] {
         let fmu = Fmu::new(info, fmi2CoSimulation);
-        assert_eq!(fmu.set(name, value), fmi2Error, "{name}");
-        assert!(fmu.last().contains("out of range"), "{}", fmu.last());
+        assert_eq!(fmu.set_real(name, value), fmi2Error, "{name}");
+        assert!(fmu.last_message().contains("out of range"), "{}", fmu.last_message());
         // The same value in a crafted state (the checksum recomputed) is refused as well.
-        let fmu = Fmu::initialized(info, fmi2CoSimulation);
+        let fmu = initialized(info, fmi2CoSimulation);
         let mut bytes = fmu.serialize();
         Blob::parse(&bytes).set_real(&mut bytes, vr(info, name) as usize, value);
         assert_eq!(fmu.restore(&bytes), fmi2Error, "{name}");
-        assert!(fmu.last().contains(&format!("{name} = {value}")), "{}", fmu.last());
+        assert!(fmu.last_message().contains(&format!("{name} = {value}")), "{}", fmu.last_message());
     }
     // The library's own check, for its direct users: every value inside its declared range but the
     // system's time scales beyond what a step can compute.
@@ -251,10 +147,10 @@ impl Blob {
 #[test]
 fn a_crafted_state_is_refused_with_the_field_that_no_call_could_have_set() {
     let info = info("HalfCar");
-    let fmu = Fmu::initialized(info, fmi2CoSimulation);
-    assert_eq!(unsafe { fmi2DoStep(fmu.c, 0.0, 1e-3, 1) }, fmi2OK);
+    let fmu = initialized(info, fmi2CoSimulation);
+    assert_eq!(unsafe { fmi2DoStep(fmu.component, 0.0, 1e-3, 1) }, fmi2OK);
     let good = fmu.serialize();
-    assert_eq!(fmu.restore(&good), fmi2OK, "{}", fmu.last());
+    assert_eq!(fmu.restore(&good), fmi2OK, "{}", fmu.last_message());
     let blob = Blob::parse(&good);
     type Edit<'a> = Box<dyn Fn(&mut Vec<u8>) + 'a>;
     let cases: [(&str, Edit, &str); 5] = [
@@ -293,24 +189,24 @@ fn a_crafted_state_is_refused_with_the_field_that_no_call_could_have_set() {
         let mut bytes = good.clone();
         edit(&mut bytes);
         assert_eq!(fmu.restore(&bytes), fmi2Error, "{what}");
-        assert!(fmu.last().contains(reason), "{what}: {}", fmu.last());
+        assert!(fmu.last_message().contains(reason), "{what}: {}", fmu.last_message());
     }
     // Nothing was lost: the instance steps on from where it was.
-    assert_eq!(unsafe { fmi2DoStep(fmu.c, 1e-3, 1e-3, 1) }, fmi2OK, "{}", fmu.last());
-    fmu.assert_no_panic();
+    assert_eq!(unsafe { fmi2DoStep(fmu.component, 1e-3, 1e-3, 1) }, fmi2OK, "{}", fmu.last_message());
+    assert_no_panic(&fmu);
 }
 
 #[test]
 fn a_state_of_one_kind_is_refused_by_an_instance_of_the_other() {
     let info = info("HalfCar");
-    let cs = Fmu::initialized(info, fmi2CoSimulation);
-    let me = Fmu::initialized(info, fmi2ModelExchange);
+    let cs = initialized(info, fmi2CoSimulation);
+    let me = initialized(info, fmi2ModelExchange);
     assert_eq!(me.restore(&cs.serialize()), fmi2Error);
-    assert!(me.last().contains("state of a Co-Simulation instance"), "{}", me.last());
+    assert!(me.last_message().contains("state of a Co-Simulation instance"), "{}", me.last_message());
     assert_eq!(cs.restore(&me.serialize()), fmi2Error);
-    assert!(cs.last().contains("state of a Model Exchange instance"), "{}", cs.last());
+    assert!(cs.last_message().contains("state of a Model Exchange instance"), "{}", cs.last_message());
     // and the ME instance still refuses fmi2DoStep
-    assert_eq!(unsafe { fmi2DoStep(me.c, 0.0, 1e-3, 1) }, fmi2Error);
+    assert_eq!(unsafe { fmi2DoStep(me.component, 0.0, 1e-3, 1) }, fmi2Error);
 }
 
 /// Every function of one kind called on an instance of the other, each in a state where its own
@@ -328,17 +224,11 @@ fn every_function_of_the_other_kind_is_refused() {
         let mut status = 0;
         let mut event = fmi2EventInfo::default();
         for phase in 0..2 {
-            let cs = if phase == 0 {
-                Fmu::initializing(info, fmi2CoSimulation)
-            } else {
-                Fmu::initialized(info, fmi2CoSimulation)
-            };
-            let me = if phase == 0 {
-                Fmu::initializing(info, fmi2ModelExchange)
-            } else {
-                Fmu::initialized(info, fmi2ModelExchange)
-            };
-            let (c, m) = (cs.c, me.c);
+            let cs =
+                if phase == 0 { initializing(info, fmi2CoSimulation) } else { initialized(info, fmi2CoSimulation) };
+            let me =
+                if phase == 0 { initializing(info, fmi2ModelExchange) } else { initialized(info, fmi2ModelExchange) };
+            let (c, m) = (cs.component, me.component);
             let order = 1;
             let me_calls: Vec<(&str, fmi2Status)> = unsafe {
                 vec![
@@ -356,8 +246,8 @@ fn every_function_of_the_other_kind_is_refused() {
             };
             for (function, status) in me_calls {
                 assert_eq!(status, fmi2Error, "{} {function} on CS", info.model_identifier);
-                assert!(cs.log.lock().unwrap().iter().any(|l| l.starts_with(function)
-                    && l.contains("is a Model Exchange function: this instance was instantiated for Co-Simulation")));
+                assert!(cs.log.lock().unwrap().iter().any(|l| l.2.starts_with(function)
+                    && l.2.contains("is a Model Exchange function: this instance was instantiated for Co-Simulation")));
             }
             let mut cs_calls: Vec<(&str, fmi2Status)> = unsafe {
                 vec![
@@ -377,11 +267,11 @@ fn every_function_of_the_other_kind_is_refused() {
             }
             for (function, status) in cs_calls {
                 assert_eq!(status, fmi2Error, "{} {function} on ME", info.model_identifier);
-                assert!(me.log.lock().unwrap().iter().any(|l| l.starts_with(function)
-                    && l.contains("is a Co-Simulation function: this instance was instantiated for Model Exchange")));
+                assert!(me.log.lock().unwrap().iter().any(|l| l.2.starts_with(function)
+                    && l.2.contains("is a Co-Simulation function: this instance was instantiated for Model Exchange")));
             }
-            cs.assert_no_panic();
-            me.assert_no_panic();
+            assert_no_panic(&cs);
+            assert_no_panic(&me);
         }
     }
 }
@@ -389,51 +279,60 @@ fn every_function_of_the_other_kind_is_refused() {
 #[test]
 fn a_non_finite_output_or_derivative_is_an_error_naming_the_variable() {
     // An input of 1e308 overflows the PI controller's proportional path.
-    let fmu = Fmu::initialized(info("CentralizedPI"), fmi2CoSimulation);
-    assert_eq!(fmu.set("x_b", 1e308), fmi2OK);
-    assert_eq!(fmu.set("phi", -1e308), fmi2OK);
-    let (status, _) = fmu.get("u1");
+    let fmu = initialized(info("CentralizedPI"), fmi2CoSimulation);
+    assert_eq!(fmu.set_real("x_b", 1e308), fmi2OK);
+    assert_eq!(fmu.set_real("phi", -1e308), fmi2OK);
+    let (status, _) = fmu.get_real("u1");
     assert_eq!(status, fmi2Error);
-    assert!(fmu.last().contains("u1 = ") && fmu.last().contains("is not finite"), "{}", fmu.last());
+    assert!(
+        fmu.last_message().contains("u1 = ") && fmu.last_message().contains("is not finite"),
+        "{}",
+        fmu.last_message()
+    );
     // Its output derivative (C_c B_c m) overflows as well.
     let (u1, order, mut value) = (vr(fmu.info, "u1"), 1, 0.0);
-    assert_eq!(unsafe { fmi2GetRealOutputDerivatives(fmu.c, &u1, 1, &order, &mut value) }, fmi2Error);
-    assert!(fmu.last().contains("the derivative of u1 = "), "{}", fmu.last());
+    assert_eq!(unsafe { fmi2GetRealOutputDerivatives(fmu.component, &u1, 1, &order, &mut value) }, fmi2Error);
+    assert!(fmu.last_message().contains("the derivative of u1 = "), "{}", fmu.last_message());
     // Back to finite inputs, finite outputs.
-    assert_eq!(fmu.set("x_b", 1e-3), fmi2OK);
-    assert_eq!(fmu.set("phi", 0.0), fmi2OK);
-    let (status, u1) = fmu.get("u1");
+    assert_eq!(fmu.set_real("x_b", 1e-3), fmi2OK);
+    assert_eq!(fmu.set_real("phi", 0.0), fmi2OK);
+    let (status, u1) = fmu.get_real("u1");
     assert!(status == fmi2OK && u1.is_finite(), "{u1}");
 
     // The plant in Model Exchange with states of 1e308: the derivatives overflow.
     let info = info("HalfCar");
-    let me = Fmu::initialized(info, fmi2ModelExchange);
+    let me = initialized(info, fmi2ModelExchange);
     let n = info.states.len();
     let (x, mut dx) = (vec![1e308; n], vec![0.0; n]);
     unsafe {
-        assert_eq!(fmi2EnterContinuousTimeMode(me.c), fmi2OK);
-        assert_eq!(fmi2SetContinuousStates(me.c, x.as_ptr(), n), fmi2OK);
-        assert_eq!(fmi2GetDerivatives(me.c, dx.as_mut_ptr(), n), fmi2Error);
+        assert_eq!(fmi2EnterContinuousTimeMode(me.component), fmi2OK);
+        assert_eq!(fmi2SetContinuousStates(me.component, x.as_ptr(), n), fmi2OK);
+        assert_eq!(fmi2GetDerivatives(me.component, dx.as_mut_ptr(), n), fmi2Error);
     }
-    assert!(me.last().contains("der(") && me.last().contains("is not finite"), "{}", me.last());
-    let (status, _) = me.get("a_b");
+    assert!(me.last_message().contains("der(") && me.last_message().contains("is not finite"), "{}", me.last_message());
+    let (status, _) = me.get_real("a_b");
     assert_eq!(status, fmi2Error);
-    me.assert_no_panic();
-    fmu.assert_no_panic();
+    assert_no_panic(&me);
+    assert_no_panic(&fmu);
 }
 
 #[test]
 fn the_continuous_states_are_answered_in_initialization_mode_without_a_panic() {
     for entry in MODELS.iter().filter(|m| m.info.model_exchange) {
         let info = entry.info;
-        let fmu = Fmu::initializing(info, fmi2ModelExchange);
+        let fmu = initializing(info, fmi2ModelExchange);
         let n = info.states.len();
         let mut x = vec![f64::NAN; n];
-        assert_eq!(unsafe { fmi2GetContinuousStates(fmu.c, x.as_mut_ptr(), n) }, fmi2OK, "{}", fmu.last());
+        assert_eq!(
+            unsafe { fmi2GetContinuousStates(fmu.component, x.as_mut_ptr(), n) },
+            fmi2OK,
+            "{}",
+            fmu.last_message()
+        );
         // The start values: at rest.
         assert!(x.iter().all(|v| *v == 0.0), "{}: {x:?}", info.model_identifier);
-        assert_eq!(unsafe { fmi2ExitInitializationMode(fmu.c) }, fmi2OK, "{}", fmu.last());
-        fmu.assert_no_panic();
+        assert_eq!(unsafe { fmi2ExitInitializationMode(fmu.component) }, fmi2OK, "{}", fmu.last_message());
+        assert_no_panic(&fmu);
     }
 }
 
@@ -443,37 +342,37 @@ fn a_design_with_more_states_than_declared_is_refused_at_initialization() {
     for kind in [fmi2CoSimulation, fmi2ModelExchange] {
         let fmu = Fmu::new(info, kind);
         unsafe {
-            assert_eq!(fmi2SetupExperiment(fmu.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+            assert_eq!(fmi2SetupExperiment(fmu.component, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
             // A weight of order 8 per loop gives a controller of 28 states.
             assert_eq!(fmu.set_integer("ws_order", 8), fmi2OK);
-            assert_eq!(fmi2EnterInitializationMode(fmu.c), fmi2OK);
+            assert_eq!(fmi2EnterInitializationMode(fmu.component), fmi2OK);
             let n = info.states.len();
             let mut x = vec![0.0; n];
             if kind == fmi2ModelExchange {
-                assert_eq!(fmi2GetContinuousStates(fmu.c, x.as_mut_ptr(), n), fmi2Error);
+                assert_eq!(fmi2GetContinuousStates(fmu.component, x.as_mut_ptr(), n), fmi2Error);
             }
-            assert_eq!(fmi2ExitInitializationMode(fmu.c), fmi2Error);
-            let message = fmu.last();
+            assert_eq!(fmi2ExitInitializationMode(fmu.component), fmi2Error);
+            let message = fmu.last_message();
             let declared = info.states.len();
             assert!(message.contains(&format!("the {declared} states the FMU declares")), "{message}");
             // The instance is still usable: the default order initializes.
             let default = info.variables[vr(info, "ws_order") as usize].start;
             let Some(halfcar_fmu::fmi2::variables::StartValue::Integer(default)) = default else { panic!() };
             assert_eq!(fmu.set_integer("ws_order", default), fmi2OK);
-            assert_eq!(fmi2ExitInitializationMode(fmu.c), fmi2OK, "{}", fmu.last());
+            assert_eq!(fmi2ExitInitializationMode(fmu.component), fmi2OK, "{}", fmu.last_message());
         }
-        fmu.assert_no_panic();
+        assert_no_panic(&fmu);
     }
 }
 
 #[test]
 fn a_pointer_that_is_not_a_live_instance_is_refused_without_being_read() {
     let info = info("HalfCar");
-    let fmu = Fmu::initialized(info, fmi2CoSimulation);
+    let fmu = initialized(info, fmi2CoSimulation);
     // A buffer that looks like nothing, and the address of a freed instance.
     let mut foreign = vec![0x48u8; 4096];
     let freed = Fmu::new(info, fmi2CoSimulation);
-    let stale = freed.c;
+    let stale = freed.component;
     drop(freed);
     for c in [foreign.as_mut_ptr() as fmi2Component, stale, 8 as fmi2Component] {
         unsafe {
@@ -483,7 +382,7 @@ fn a_pointer_that_is_not_a_live_instance_is_refused_without_being_read() {
         }
     }
     // The live one is untouched.
-    assert_eq!(unsafe { fmi2DoStep(fmu.c, 0.0, 1e-3, 1) }, fmi2OK);
+    assert_eq!(unsafe { fmi2DoStep(fmu.component, 0.0, 1e-3, 1) }, fmi2OK);
 }
 
 #[test]
@@ -491,13 +390,7 @@ fn instances_beyond_the_registry_capacity_are_refused_and_freed_slots_reused() {
     let info = info("Skyhook");
     let name = CString::new("many").unwrap();
     let guid = CString::new(info.guid).unwrap();
-    let functions = fmi2CallbackFunctions {
-        logger: None,
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: null_mut(),
-    };
+    let functions = silent_callbacks();
     let make = || unsafe {
         fmi2Instantiate(name.as_ptr(), fmi2CoSimulation, guid.as_ptr(), std::ptr::null(), &functions, 0, 0)
     };
