@@ -13,30 +13,13 @@
  *
  * Exit status 0 only if every FMI call returned fmi2OK (and instantiate returned non-NULL).
  */
-#include <dlfcn.h>
-#include <stdarg.h>
-#include <stdio.h>
-#include <stdlib.h>
-
-#include "halfcar_fmi2.h"
+#include "harness.h"
 
 /* Value reference of x_b: its 0-based position in modelDescription/HalfCar.xml. */
 #define VR_X_B 28u
 
 #define STEP 1e-3
 #define N_STEPS 3100 /* 3.1 s */
-
-static const char *status_name(fmi2Status s) {
-    switch (s) {
-    case 0: return "OK";
-    case 1: return "Warning";
-    case 2: return "Discard";
-    case 3: return "Error";
-    case 4: return "Fatal";
-    case 5: return "Pending";
-    default: return "?";
-    }
-}
 
 static void logger(fmi2ComponentEnvironment env, fmi2String instanceName, fmi2Status status,
                    fmi2String category, fmi2String message, ...) {
@@ -56,37 +39,12 @@ static fmi2Real abs_real(fmi2Real x) { return x < 0.0 ? -x : x; }
 static void *alloc_mem(size_t nobj, size_t size) { return calloc(nobj, size); }
 static void free_mem(void *obj) { free(obj); }
 
-static void *lib;
-static int failures;
-
-static void *sym(const char *name) {
-    void *p = dlsym(lib, name);
-    if (!p) {
-        fprintf(stderr, "dlsym(%s): %s\n", name, dlerror());
-        exit(2);
-    }
-    return p;
-}
-
-#define LOAD(name) __typeof__(name) *p_##name = (__typeof__(name) *)sym(#name)
-
-static void check(const char *what, fmi2Status status) {
-    if (status != fmi2OK) {
-        fprintf(stderr, "%s returned %s (%d)\n", what, status_name(status), (int)status);
-        failures++;
-    }
-}
-
 int main(int argc, char **argv) {
     if (argc != 3) {
         fprintf(stderr, "usage: %s <HalfCar.so> <GUID>\n", argv[0]);
         return 2;
     }
-    lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
-    if (!lib) {
-        fprintf(stderr, "dlopen(%s): %s\n", argv[1], dlerror());
-        return 2;
-    }
+    open_library(argv[1]);
 
     LOAD(fmi2GetVersion);
     LOAD(fmi2GetTypesPlatform);
@@ -117,23 +75,23 @@ int main(int argc, char **argv) {
         return 1;
     }
 
-    check("fmi2SetupExperiment", p_fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2True, 10.0));
-    check("fmi2EnterInitializationMode", p_fmi2EnterInitializationMode(c));
-    check("fmi2ExitInitializationMode", p_fmi2ExitInitializationMode(c));
+    OK(p_fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2True, 10.0));
+    OK(p_fmi2EnterInitializationMode(c));
+    OK(p_fmi2ExitInitializationMode(c));
 
     const fmi2ValueReference vr[1] = {VR_X_B};
     fmi2Real x_b = 0.0, peak = 0.0;
-    check("fmi2GetReal", p_fmi2GetReal(c, vr, 1, &x_b));
+    OK(p_fmi2GetReal(c, vr, 1, &x_b));
     peak = abs_real(x_b);
     for (int k = 0; k < N_STEPS && failures == 0; k++) {
-        check("fmi2DoStep", p_fmi2DoStep(c, k * STEP, STEP, fmi2True));
-        check("fmi2GetReal", p_fmi2GetReal(c, vr, 1, &x_b));
+        OK(p_fmi2DoStep(c, k * STEP, STEP, fmi2True));
+        OK(p_fmi2GetReal(c, vr, 1, &x_b));
         if (abs_real(x_b) > peak) peak = abs_real(x_b);
     }
     printf("x_b %.17g\n", x_b);
     printf("peak_abs_x_b %.17g\n", peak);
 
-    check("fmi2Terminate", p_fmi2Terminate(c));
+    OK(p_fmi2Terminate(c));
     p_fmi2FreeInstance(c);
     dlclose(lib);
     return failures == 0 ? 0 : 1;

@@ -13,27 +13,9 @@
  *
  * Exit status 0 if every call that must succeed returned fmi2OK and every refused one fmi2Error.
  */
-#include <dlfcn.h>
-#include <stdarg.h>
-#include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
-#include "halfcar_fmi2.h"
-
-static void *lib;
-static int failures;
-
-static void *sym(const char *name) {
-    void *p = dlsym(lib, name);
-    if (!p) {
-        fprintf(stderr, "dlsym(%s): %s\n", name, dlerror());
-        exit(2);
-    }
-    return p;
-}
-
-#define LOAD(name) __typeof__(name) *p_##name = (__typeof__(name) *)sym(#name)
+#include "harness.h"
 
 static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
                    fmi2String message, ...) {
@@ -43,16 +25,6 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
     (void)message;
     (void)status;
 }
-
-static void expect(const char *what, fmi2Status status, fmi2Status wanted) {
-    if (status != wanted) {
-        fprintf(stderr, "%s returned %d, expected %d\n", what, (int)status, (int)wanted);
-        failures++;
-    }
-}
-
-#define OK(call) expect(#call, call, fmi2OK)
-#define REFUSED(call) expect(#call, call, fmi2Error)
 
 static size_t parse_list(const char *text, fmi2ValueReference *out, size_t capacity) {
     size_t n = 0;
@@ -76,11 +48,7 @@ int main(int argc, char **argv) {
     size_t nx = (size_t)atoi(argv[6]);
     int model_exchange = atoi(argv[7]);
     int steps = atoi(argv[8]);
-    lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
-    if (!lib) {
-        fprintf(stderr, "dlopen(%s): %s\n", argv[1], dlerror());
-        return 2;
-    }
+    open_library(argv[1]);
     LOAD(fmi2Instantiate);
     LOAD(fmi2FreeInstance);
     LOAD(fmi2SetupExperiment);
