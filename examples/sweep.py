@@ -5,7 +5,7 @@ split into partitions of a dask.bag; each partition instantiates its FMUs once (
 instance per controller it meets) and resets them between runs. A controller, whose parameters are
 the same in every run, is initialized once per partition and brought back to that state
 (fmi2SetFMUstate) for each further run, so its design runs once. Each run is the closed loop of the
-pytest master tests/python/cosim.py and of the main job: at every communication point the plant's
+pytest master tests/python/support/cosim.py and of the main job: at every communication point the plant's
 outputs go to the controller inputs of the same name, the controller's u1, u2 (direct feedthrough)
 to the plant, then the first derivatives of both along the same connections where the FMUs declare
 them (fmi2GetRealOutputDerivatives -> fmi2SetRealInputDerivatives; --hold: none), then both FMUs

@@ -22,7 +22,7 @@
 //! held (zero-order hold). Holding, the loop's sampling error is first order in the step h;
 //! interpolating, it is second order.
 //!
-//! `tests/python/cosim.py` makes the same fmi2 calls in the same order through fmpy, so both
+//! `tests/python/support/cosim.py` makes the same fmi2 calls in the same order through fmpy, so both
 //! masters give the same numbers to rounding. `run_bump` computes the figures (`Summary`) over
 //! every communication point while it keeps only every n-th in the trace, so that runs of millions
 //! of steps stay small in memory. A loop that blows up ends its run (`Run::diverged_at`) instead

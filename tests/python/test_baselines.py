@@ -21,10 +21,10 @@ import numpy as np
 import pytest
 from fmpy.fmi2 import FMU2Model
 
-from conftest import CALLBACKS, REFERENCE_DIR, controller_reference, unique_name
-from cosim import closed_loop, load
-from test_controllers import GRID, initialized_values
-from test_model_exchange import closed_loop_model_exchange, peak_error
+from support.controllers import GRID, initialized_values
+from support.cosim import closed_loop, load
+from support.fmi import CALLBACKS, REFERENCE_DIR, controller_reference, unique_name
+from support.model_exchange import closed_loop_model_exchange, peak_error
 
 REFERENCE = json.loads((REFERENCE_DIR / "baselines" / "baselines.json").read_text())
 STATIC = ["LQR", "Skyhook"]

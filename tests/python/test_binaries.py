@@ -11,9 +11,9 @@ import zipfile
 
 import pytest
 
-from conftest import REPO
-from test_controllers import ALL_CONTROLLERS, BASELINE_CONTROLLERS
-from loops import PLANT, controllers
+from support.controllers import ALL_CONTROLLERS, BASELINE_CONTROLLERS
+from support.fmi import REPO
+from support.loops import PLANT, controllers
 
 BASELINE = (2, 17)
 

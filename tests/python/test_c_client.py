@@ -11,7 +11,7 @@ import zipfile
 import numpy as np
 import pytest
 
-from conftest import REPO, read_reference
+from support.fmi import REPO, read_reference
 
 CLIENT_SRC = REPO / "tests" / "c" / "client.c"
 INCLUDE_DIR = REPO / "fmu" / "include"

@@ -6,7 +6,7 @@ controller, co-simulated with first-order input derivatives on both connections 
 interpolate=True: the main job's master, call for call), meet both
 - REFERENCE: x_b, phi, u1, u2 against the continuous-time reference of tests/reference/controllers/
   or hinf/ (never computed by the FMUs): each trace within 1 % of the reference's peak, each peak
-  within 1 % (test_controllers.deviations_of);
+  within 1 % (deviations_of of support/controllers.py);
 - FIGURES: every figure of the main job's table within 1 % of its converged value, the main job at
   CONVERGED_STEP (`halfcar --step 1e-5`, within 0.003 % of the same runs at 2e-5 s; the sampling
   error with input derivatives is second order in the step);
@@ -28,11 +28,11 @@ import subprocess
 import numpy as np
 import pytest
 
-from conftest import REPO, controller_reference
-from cosim import TABLE_SIGNALS, closed_loop, default_step, table_figures
-from test_controllers import ALL_CONTROLLERS, SIGNALS, compared_signals, deviations_of
+from support.controllers import ALL_CONTROLLERS, SIGNALS, compared_signals, deviations_of
+from support.cosim import TABLE_SIGNALS, closed_loop, default_step, table_figures
+from support.fmi import REPO, controller_reference
+from support.main_job import BINARY
 
-BINARY = REPO / "target" / "release" / "halfcar"
 GRID = [1e-6, 2e-6, 5e-6, 1e-5, 2e-5, 5e-5, 1e-4, 2e-4, 5e-4, 1e-3, 2e-3, 5e-3, 1e-2, 2e-2]
 CONVERGED_STEP = 1e-5
 TOLERANCE = 0.01

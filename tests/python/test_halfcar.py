@@ -19,7 +19,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Error, fmi2FMUstate
 from fmpy.validation import validate_fmu
 
-from conftest import (
+from support.fmi import (
     CALLBACKS,
     LOG,
     assert_bad_call_refused,
@@ -514,7 +514,7 @@ def test_null_component_returns_error_without_crash(unzipdir, md, vr, call):
 def _reference_module():
     import importlib.util
 
-    from conftest import REFERENCE_DIR
+    from support.fmi import REFERENCE_DIR
 
     spec = importlib.util.spec_from_file_location("halfcar_reference",
                                                   REFERENCE_DIR / "halfcar_reference.py")

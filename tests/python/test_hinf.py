@@ -1,7 +1,7 @@
 """CentralizedHinf and DecentralizedHinf against the independent SLICOT-based reference
 (tests/reference/hinf/hinf_reference.py; needs slycot and control, pinned in tests/requirements.txt).
 
-The FMUs are loaded and driven by the shared helpers (cosim.py's master, conftest.py's logging).
+The FMUs are loaded and driven by the shared helpers (cosim.py's master, support/fmi.py's logging).
 - gamma_opt of each FMU within 0.5% of slycot's bisection;
 - the Rust controller (its matrices from `cargo run --release --example hinf_export`) and slycot's
   sb10fd controller at the same gamma: frequency responses within 1e-6 relative on a grid;
@@ -21,9 +21,10 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import LOG, REFERENCE_DIR, REPO, free, new_slave, read_reference, unique_name
-from cosim import closed_loop, load
-from test_controllers import initialized_values
+from support.controllers import initialized_values
+from support.cosim import closed_loop, load
+from support.fmi import LOG, REFERENCE_DIR, REPO, free, new_slave, read_reference, unique_name
+from support.main_job import BINARY
 
 REF_DIR = REFERENCE_DIR / "hinf"
 sys.path.insert(0, str(REF_DIR))
@@ -145,7 +146,6 @@ def test_a_failed_synthesis_refuses_initialization_with_the_reason_logged():
     assert "H-infinity synthesis failed" in text and "Riccati" in text
 
 
-BINARY = REPO / "target" / "release" / "halfcar"
 # DecentralizedHinf preset: (its SLICOT reference, the largest step of the 1, 2, 5 x 10^k series at which the
 # main job with input derivatives keeps x_b, phi, u1, u2 within 1 % of the reference's peak, the next larger).
 # Measured (max error of the four over 0 .. 10 s): preset 0 3.4e-3 at 5e-4 s, 2.0e-2 at 1e-3; preset 1 2.5e-3

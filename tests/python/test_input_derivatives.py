@@ -1,7 +1,7 @@
 """Co-simulation with input interpolation: canInterpolateInputs, fmi2SetRealInputDerivatives and
 fmi2GetRealOutputDerivatives.
 
-With first derivatives passed along every connection (tests/python/cosim.py, interpolate=True)
+With first derivatives passed along every connection (tests/python/support/cosim.py, interpolate=True)
 each FMU sees its inputs as ramps over the step, integrated exactly; the sampling error of the
 loop becomes second order in the step, and the closed loops stay within 5 % of the continuous
 references at much larger communication steps than with held inputs (USABLE_STEP of
@@ -16,8 +16,8 @@ import pytest
 
 from fmpy.fmi1 import FMICallException
 
-from cosim import load
-from test_controllers import CONTROLLERS, USABLE_STEP, compared_signals, describe, deviations, within
+from support.controllers import CONTROLLERS, USABLE_STEP, compared_signals, describe, deviations, within
+from support.cosim import load
 
 USABLE_STEP_WITH_DERIVATIVES = {
     "CentralizedPI": 1e-2,
@@ -105,7 +105,7 @@ def test_output_derivatives_are_the_rates_of_the_outputs():
     (lambda s, vr: s.getRealOutputDerivatives([vr["u1"]], [1]), "not an output"),
 ])
 def test_bad_derivative_calls_are_refused(call, expected):
-    from conftest import LOG
+    from support.fmi import LOG
     s, vr = slave("HalfCar")
     try:
         mark = LOG.mark()

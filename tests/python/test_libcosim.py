@@ -5,8 +5,8 @@ slave_simulator.cpp): in initialization mode it transfers every connection N tim
 slaves), which resolves the controller's feedthrough at t = 0; then at each step every slave, in
 parallel on a thread pool, sets its cached inputs, calls doStep(t, h) and reads its outputs; only
 after all have stepped are the outputs copied to the connected inputs. That is a parallel (Jacobi)
-master, like fmpy's SSP master (tests/python/jacobi.py): the plant steps with
-u = C xc(t_k) + D y(t_{k-1}), where tests/python/cosim.py (sequential) uses D y(t_k). No
+master, like fmpy's SSP master (tests/python/support/jacobi.py): the plant steps with
+u = C xc(t_k) + D y(t_{k-1}), where tests/python/support/cosim.py (sequential) uses D y(t_k). No
 configuration of libcosim gives the sequential loop: the order step-all-then-transfer is the
 algorithm itself; decimation factors only make a slave step less often (it then holds its
 outputs), the ECCO algorithm adapts the step size, and manipulators (override, scenarios) change
@@ -41,12 +41,12 @@ from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
 from libcosimpy.CosimObserver import CosimObserver
 from libcosimpy.CosimSlave import CosimLocalSlave
 
-from conftest import REPO
-from cosim import closed_loop, load
-from jacobi import closed_loop_jacobi
-from loops import (BUMP_TIME, PLANT, SIGNALS, T_END, controllers, has_direct_feedthrough, max_relative_difference,
-                   relative_deviation, step_for)
-from test_controllers import compared_signals
+from support.controllers import compared_signals
+from support.cosim import closed_loop, load
+from support.fmi import REPO
+from support.jacobi import closed_loop_jacobi
+from support.loops import (BUMP_TIME, PLANT, SIGNALS, T_END, controllers, has_direct_feedthrough,
+                           max_relative_difference, relative_deviation, step_for)
 
 log_output_level(CosimLogLevel.ERROR)
 

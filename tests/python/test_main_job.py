@@ -1,5 +1,5 @@
 """The main job (`cargo run --release`, the `halfcar` binary) on a short horizon, checked against
-the same loops co-simulated through fmpy (tests/python/cosim.py).
+the same loops co-simulated through fmpy (tests/python/support/cosim.py).
 
 The binary's master (src/master/mod.rs) and cosim.py make the same fmi2 calls in the same order at
 the same communication step, input derivatives included (interpolate=True; with --hold, none), so
@@ -15,28 +15,19 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
 
 import numpy as np
 import pytest
 
-from conftest import REPO
-from cosim import TABLE_SIGNALS, closed_loop, default_step, load, plant_default, table_figures
-from test_controllers import ALL_CONTROLLERS, BASELINE_CONTROLLERS, CONTROLLERS
+from support.controllers import ALL_CONTROLLERS, BASELINE_CONTROLLERS, CONTROLLERS
+from support.cosim import TABLE_SIGNALS, closed_loop, default_step, load, plant_default, table_figures
+from support.fmi import REPO
+from support.main_job import run_binary
 
-BINARY = REPO / "target" / "release" / "halfcar"
 BUMP_TIME = 0.1
 END = 0.5
 # Loops also compared with the held-input binary (--hold), at their DefaultExperiment step.
 HELD = ["CentralizedPI", "DecentralizedPIInverse"]
-
-
-def run_binary(*args: str, check: bool = True) -> subprocess.CompletedProcess:
-    assert BINARY.is_file(), f"{BINARY} missing: run `cargo build --release` first"
-    result = subprocess.run([str(BINARY), *args], cwd=REPO, capture_output=True, text=True, timeout=600)
-    if check:
-        assert result.returncode == 0, result.stderr
-    return result
 
 
 @pytest.fixture(scope="module")

@@ -27,10 +27,10 @@ from fmpy import simulate_fmu
 from fmpy.fmi2 import FMU2Model
 from fmpy.sundials import CVodeSolver
 
-from conftest import CALLBACKS, controller_reference, read_reference, unique_name
-from cosim import load
-from test_controllers import ALL_CONTROLLERS, compared_signals
-from test_model_exchange import ME_TOLERANCE, MeInstance
+from support.controllers import ALL_CONTROLLERS, compared_signals
+from support.cosim import load
+from support.fmi import CALLBACKS, controller_reference, read_reference, unique_name
+from support.model_exchange import ME_TOLERANCE, MeInstance
 
 BUMP_EVENTS = 4   # front on, front off, rear on, rear off
 

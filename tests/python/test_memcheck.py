@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import REPO
+from support.fmi import REPO
 
 SOURCE = REPO / "tests" / "c" / "lifecycle.c"
 INCLUDE_DIR = REPO / "fmu" / "include"

@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import pytest
 
-from cosim import load
-from jacobian import continuous_time_dependencies, initialization_dependencies
-from loops import PLANT, controllers
+from support.cosim import load
+from support.jacobian import continuous_time_dependencies, initialization_dependencies
+from support.loops import PLANT, controllers
 
 FMUS = [PLANT] + controllers()
 # Continuous-time mode exists only for the FMUs that offer Model Exchange (not the sampled UKF_STC).

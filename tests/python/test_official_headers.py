@@ -19,7 +19,7 @@ from pathlib import Path
 import fmpy
 import pytest
 
-from conftest import REPO
+from support.fmi import REPO
 
 OFFICIAL = Path(fmpy.__file__).parent / "c-code"
 HEADER = REPO / "fmu" / "include" / "halfcar_fmi2.h"

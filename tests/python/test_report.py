@@ -14,8 +14,8 @@ from html.parser import HTMLParser
 
 import pytest
 
-from test_controllers import ALL_CONTROLLERS, BASELINE_CONTROLLERS
-from test_main_job import run_binary
+from support.controllers import ALL_CONTROLLERS, BASELINE_CONTROLLERS
+from support.main_job import run_binary
 
 CLASSES = ["A", "C"]
 # Sampled-data: no continuous-time linear model, so no transmissibility curve.

@@ -22,10 +22,11 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from conftest import REPO
-from cosim import load
 from fmpy.fmi2 import fmi2Integer, fmi2Real, fmi2True, fmi2ValueReference
-from test_main_job import run_binary
+
+from support.cosim import load
+from support.fmi import REPO
+from support.main_job import run_binary
 
 CONTROLLER = "CentralizedPI"
 CLASS = "C"

@@ -21,8 +21,8 @@ from fmpy import simulate_fmu
 from fmpy.fmi2 import fmi2Integer, fmi2Real, fmi2True, fmi2ValueReference
 from fmpy.validation import validate_fmu
 
-from conftest import REFERENCE_DIR, assert_bad_call_refused, initialize
-from cosim import load
+from support.cosim import load
+from support.fmi import REFERENCE_DIR, assert_bad_call_refused, initialize
 
 V_DEFAULT = 60.0 / 3.6
 WHEELBASE_DEFAULT = 1.271 + 1.71299

@@ -5,9 +5,9 @@ step, for each component in turn, it sets the component's input connectors, call
 and reads its output connectors; only when all components have stepped does it copy each
 connection's start value to its end; it records the connectors (the values at time + h, in the row
 labelled time) and does time += h while time < stop_time. That is a parallel (Jacobi) master
-(tests/python/jacobi.py): the plant steps with u = C xc(t_k) + D y(t_{k-1}), the controller's direct
-feedthrough one step late, where tests/python/cosim.py uses D y(t_k). So, at the step h of each
-controller (its largest usable step, test_controllers.USABLE_STEP), over the short bump scenario of
+(tests/python/support/jacobi.py): the plant steps with u = C xc(t_k) + D y(t_{k-1}), the controller's direct
+feedthrough one step late, where tests/python/support/cosim.py uses D y(t_k). So, at the step h of each
+controller (its largest usable step, USABLE_STEP of support/controllers.py), over the short bump scenario of
 loops.py:
 
 1. simulate_ssp gives the Jacobi loop of jacobi.py, driven by hand on the same FMUs, bit for bit:
@@ -36,12 +36,12 @@ from fmpy import read_model_description
 from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import Parameter, ParameterSet, read_ssd
 
-from conftest import REPO
-from cosim import closed_loop
-from jacobi import closed_loop_jacobi
-from loops import (BUMP_TIME, PLANT, SIGNALS, T_END, controllers, has_direct_feedthrough, max_relative_difference,
-                   relative_deviation, step_for)
-from test_controllers import compared_signals
+from support.controllers import compared_signals
+from support.cosim import closed_loop
+from support.fmi import REPO
+from support.jacobi import closed_loop_jacobi
+from support.loops import (BUMP_TIME, PLANT, SIGNALS, T_END, controllers, has_direct_feedthrough,
+                           max_relative_difference, relative_deviation, step_for)
 
 SSP_DIR = REPO / "ssp"
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",

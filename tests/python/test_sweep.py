@@ -20,8 +20,8 @@ import time
 
 import pytest
 
-from conftest import REPO
-from cosim import default_step
+from support.cosim import default_step
+from support.fmi import REPO
 
 distributed = pytest.importorskip("distributed")
 

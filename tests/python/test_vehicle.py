@@ -21,8 +21,8 @@ from fmpy import simulate_fmu
 from fmpy.fmi2 import FMU2Model
 from fmpy.validation import validate_fmu
 
-from conftest import CALLBACKS, LOG, REFERENCE_DIR, free, initialize, new_slave, unique_name
-from cosim import load
+from support.cosim import load
+from support.fmi import CALLBACKS, LOG, REFERENCE_DIR, free, initialize, new_slave, unique_name
 
 HONEST = {"speed": 30 / 3.6, "unilateral_tyres": True, "travel_limits": True}
 T_END = 8.0

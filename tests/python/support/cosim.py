@@ -23,7 +23,7 @@ import fmpy
 from fmpy import read_model_description
 from fmpy.fmi2 import FMU2Slave, fmi2Integer, fmi2Real, fmi2True, fmi2ValueReference
 
-from conftest import CALLBACKS, REPO, initialize, unique_name
+from .fmi import CALLBACKS, REPO, initialize, unique_name
 
 RECORDED = ("x_b", "phi", "u1", "u2", "x_f", "v_f")
 

@@ -9,7 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from conftest import REPO, controller_reference
+from .controllers import USABLE_STEP
+from .fmi import REPO, controller_reference
 
 PLANT = "HalfCar"
 
@@ -57,8 +58,6 @@ def step_for(controller: str) -> float:
     """The controller's largest usable communication step of test_controllers.py (5 % of the
     continuous loop over 10 s for the sequential master); the smallest one for a controller that
     table does not know yet."""
-    from test_controllers import USABLE_STEP
-
     return USABLE_STEP.get(controller, min(USABLE_STEP.values()))
 
 

@@ -14,8 +14,8 @@ from ctypes import c_double
 import numpy as np
 from fmpy.fmi2 import FMU2Model, FMU2Slave
 
-from conftest import CALLBACKS, unique_name
-from cosim import load
+from .cosim import load
+from .fmi import CALLBACKS, unique_name
 
 NEGLIGIBLE = 1e-12
 

@@ -1,6 +1,6 @@
 """How far the main job's traces are from the continuous-time references (not a test).
 
-    python tests/python/step_accuracy.py results        # after `cargo run --release`
+    python tests/python/support/step_accuracy.py results        # after `cargo run --release`
 
 For every controller trace <run>.csv in the folder that has a reference in
 tests/reference/controllers/ or tests/reference/hinf/, prints per signal (x_b, phi, u1, u2) the
@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-REFERENCES = [Path(__file__).resolve().parents[1] / "reference" / folder for folder in ("controllers", "hinf")]
+REFERENCES = [Path(__file__).resolve().parents[2] / "reference" / folder for folder in ("controllers", "hinf")]
 
 
 def main(folder: str) -> None:

@@ -7,7 +7,7 @@ together, and only then are their outputs read and transferred:
     plant.u <- u;  controller.y <- y;  both doStep(t, h);  y <- plant outputs;  u <- controller u1, u2
 
 so the plant steps with u = C xc(t_k) + D y(t_{k-1}): the controller's direct feedthrough D reaches
-the plant one step late. tests/python/cosim.py (sequential, Gauss-Seidel) evaluates the feedthrough
+the plant one step late. tests/python/support/cosim.py (sequential, Gauss-Seidel) evaluates the feedthrough
 at the same communication point: u = C xc(t_k) + D y(t_k). For a controller without direct
 feedthrough (D = 0) the two loops are the same.
 
@@ -26,7 +26,7 @@ import numpy as np
 
 from fmpy.fmi2 import fmi2Real, fmi2True, fmi2ValueReference
 
-from cosim import load
+from .cosim import load
 
 PLANT_RECORDED = ("x_b", "phi", "x_f", "v_f")
 
