@@ -22,6 +22,15 @@
 //! the FMU library is a build-dependency, so this script can run it). The member package `library/`
 //! generates its own copy of the tables with library/build.rs.
 
+#![allow(
+    clippy::doc_markdown,
+    clippy::unreadable_literal,
+    clippy::wildcard_imports,
+    clippy::struct_excessive_bools,
+    clippy::cast_precision_loss,
+    reason = "src/interface, included here, follows the library's conventions (the allows of src/lib.rs)"
+)]
+
 use std::env;
 use std::fs;
 use std::path::PathBuf;
@@ -65,7 +74,7 @@ fn main() {
     let version = env::var("CARGO_PKG_VERSION").unwrap_or_default();
     packaging::write_if_changed(&out_dir.join("model_tables.rs"), rust_tables::generate(&version).as_bytes());
 
-    let release = env::var("PROFILE").map(|p| p == "release").unwrap_or(false);
+    let release = env::var("PROFILE").is_ok_and(|p| p == "release");
     if !release {
         return;
     }

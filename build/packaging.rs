@@ -34,7 +34,7 @@ const ZIG_LIBS: &[&str] = &["-lunwind", "-lutil", "-lrt", "-lpthread", "-lm", "-
 /// Writes `bytes` to `path` unless the file already holds exactly them (atomically: a temporary
 /// file renamed into place).
 pub fn write_if_changed(path: &Path, bytes: &[u8]) {
-    if fs::read(path).map(|old| old == bytes).unwrap_or(false) {
+    if fs::read(path).is_ok_and(|old| old == bytes) {
         return;
     }
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
@@ -82,7 +82,7 @@ fn find_zig(manifest_dir: &Path) -> Option<Vec<String>> {
     candidates.push("python-zig".into());
     candidates.push(venv_bin.join("python-zig").to_string_lossy().into_owned());
     candidates.into_iter().find_map(|program| {
-        let answers = Command::new(&program).arg("version").output().map(|o| o.status.success()).unwrap_or(false);
+        let answers = Command::new(&program).arg("version").output().is_ok_and(|o| o.status.success());
         answers.then(|| vec![program, "cc".into()])
     })
 }
@@ -93,18 +93,15 @@ pub fn link_fmu_library(manifest_dir: &Path, archive: &Path, out_dir: &Path) -> 
     let exports = out_dir.join("exports.map");
     write_if_changed(&exports, b"{\n  global: fmi2*;\n  local: *;\n};\n");
     let library = out_dir.join("halfcar_fmu.so");
-    let (mut command, libs) = match find_zig(manifest_dir) {
-        Some(zig) => {
-            let mut command = Command::new(&zig[0]);
-            command.args(&zig[1..]).arg("-target").arg(format!("x86_64-linux-gnu.{GLIBC_BASELINE}"));
-            (command, ZIG_LIBS)
-        }
-        None => {
-            println!(
-                "cargo:warning=zig not found: the FMU binaries are linked with cc against this machine's glibc and will not load on an older Linux. For binaries that load on glibc {GLIBC_BASELINE} and later: pip install ziglang (tests/run.sh installs it into .venv), or set HALFCAR_ZIG to a zig command, then rebuild."
-            );
-            (Command::new(env::var("CC").unwrap_or_else(|_| "cc".into())), SYSTEM_LIBS)
-        }
+    let (mut command, libs) = if let Some(zig) = find_zig(manifest_dir) {
+        let mut command = Command::new(&zig[0]);
+        command.args(&zig[1..]).arg("-target").arg(format!("x86_64-linux-gnu.{GLIBC_BASELINE}"));
+        (command, ZIG_LIBS)
+    } else {
+        println!(
+            "cargo:warning=zig not found: the FMU binaries are linked with cc against this machine's glibc and will not load on an older Linux. For binaries that load on glibc {GLIBC_BASELINE} and later: pip install ziglang (tests/run.sh installs it into .venv), or set HALFCAR_ZIG to a zig command, then rebuild."
+        );
+        (Command::new(env::var("CC").unwrap_or_else(|_| "cc".into())), SYSTEM_LIBS)
     };
     command
         .arg("-shared")

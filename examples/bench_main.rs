@@ -65,7 +65,7 @@ fn get_outputs_cost(path: &Path) -> Result<(f64, usize), String> {
     }
     let seconds = started.elapsed().as_secs_f64();
     slave.terminate()?;
-    Ok((seconds / calls as f64, references.len()))
+    Ok((seconds / f64::from(calls), references.len()))
 }
 
 fn main() -> Result<(), String> {
@@ -109,7 +109,7 @@ fn main() -> Result<(), String> {
 
     let mut names: Vec<String> = std::fs::read_dir(&fmu_dir)
         .map_err(|e| format!("{}: {e}", fmu_dir.display()))?
-        .filter_map(|e| e.ok())
+        .filter_map(std::result::Result::ok)
         .filter_map(|e| {
             e.path()
                 .file_stem()

@@ -68,12 +68,12 @@ fn main() {
         "ISO 8608 class C, 1 km (K = {} samples of {} m, {} lines): generate {:.2} ms (mean of {repeat})",
         profile.heights().len(),
         road.step,
-        road.lines().map(|l| l.len()).unwrap_or(0),
+        road.lines().map_or(0, |l| l.len()),
         generate * 1e3
     );
     let n = 10_000_000;
     println!("h and dh/dx, ISO road (uniform Hermite): {:.1} ns per evaluation", evaluation_ns(&profile, 1000.0, n));
-    let xs: Vec<f64> = (0..1000).map(|k| k as f64 * 0.1).collect();
+    let xs: Vec<f64> = (0..1000).map(|k| f64::from(k) * 0.1).collect();
     let hs: Vec<f64> = xs.iter().map(|x| 0.01 * (x * 1.3).sin()).collect();
     if let Ok(table) = TableProfile::new(xs, hs) {
         println!(

@@ -13,6 +13,43 @@
 //! One shared library serves every FMU: `fmi2Instantiate` picks the model by its GUID
 //! (`models::MODELS`). The packaged FMUs land in `fmu/<modelIdentifier>.fmu`.
 
+// Lints of clippy's pedantic set that do not fit a numerical library written after a paper; the others
+// are followed (`cargo clippy --all-targets -- -W clippy::pedantic`).
+#![allow(
+    clippy::doc_markdown,
+    reason = "the docs name the paper's symbols (x_b, phi, K_p, H_inf) and standards in prose, not code items"
+)]
+#![allow(
+    clippy::unreadable_literal,
+    reason = "parameters are written digit for digit as printed in the paper's tables (28949.6, 64285555.48)"
+)]
+#![allow(
+    clippy::many_single_char_names,
+    clippy::similar_names,
+    reason = "the state-space algebra keeps the equations' names: A, B, C, D, x, u, y, P, Q, R"
+)]
+#![allow(
+    clippy::cast_precision_loss,
+    reason = "step counts, indices and matrix sizes turned into f64 are far below 2^52"
+)]
+#![allow(
+    clippy::float_cmp,
+    reason = "exact comparisons are meant: a step equal to the cached one, a value that is exactly 0"
+)]
+#![allow(
+    clippy::wildcard_imports,
+    reason = "the fmi2 C types and functions are imported whole, as importers include fmi2Functions.h"
+)]
+#![allow(
+    clippy::struct_excessive_bools,
+    reason = "the flags of a modelDescription's CoSimulation and ModelExchange elements are booleans by the standard"
+)]
+#![allow(
+    clippy::missing_errors_doc,
+    reason = "a design fails with a design::DesignError (its variants are documented there), the FMI glue with the message it logs"
+)]
+#![allow(clippy::items_after_statements, reason = "a helper is declared next to its one use")]
+
 pub mod controllers;
 pub mod design;
 pub mod fmi2;

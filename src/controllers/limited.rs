@@ -66,6 +66,7 @@ enum Scheme {
 }
 
 /// The integrator states of a realization: the rows of A that are zero.
+#[must_use]
 pub fn integrator_states(a: &DMatrix<f64>) -> Vec<usize> {
     (0..a.nrows()).filter(|i| a.row(*i).iter().all(|v| *v == 0.0)).collect()
 }
@@ -99,6 +100,7 @@ pub fn self_conditioned_gain(controller: &Controller) -> Option<DMatrix<f64>> {
 }
 
 /// L = [C_I^-1; 0] / T_t on the integrator states I, if there are two of them and C_I is regular.
+#[must_use]
 pub fn back_calculation_gain(controller: &Controller, tracking_time: f64) -> Option<DMatrix<f64>> {
     let k = &controller.system;
     let (integrators, _, inverse) = integrators(controller)?;
@@ -135,6 +137,7 @@ impl LimitedSystem {
     }
 
     /// The scheme in force: 0 plain saturation, 1 back-calculation, 2 conditional integration.
+    #[must_use]
     pub fn scheme(&self) -> i32 {
         match self.scheme {
             Scheme::Plain => PLAIN,

@@ -19,6 +19,7 @@ pub fn new_model() -> Box<dyn Model> {
 }
 
 /// The feedforward block of a 2 x 2 N (rows u1, u2; columns x_b_ref, phi_ref).
+#[must_use]
 pub fn feedforward_block(n: &DMatrix<f64>) -> ReferenceFeedforward {
     ReferenceFeedforward { n_11: n[(0, 0)], n_12: n[(0, 1)], n_21: n[(1, 0)], n_22: n[(1, 1)] }
 }

@@ -49,6 +49,7 @@ pub struct UkfStcModel {
     packed: Vec<f64>,
 }
 
+#[must_use]
 pub fn new_model() -> Box<dyn Model> {
     Box::new(UkfStcModel::default())
 }

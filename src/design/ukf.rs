@@ -180,7 +180,7 @@ mod tests {
             let mut ukf = Ukf::<3, 2, 7>::new(x0, p0, q, r, scaling).unwrap();
             let (mut x, mut p) = (x0, p0);
             for k in 0..50 {
-                let z = Vector2::new((0.1 * k as f64).sin(), (0.07 * k as f64).cos());
+                let z = Vector2::new((0.1 * f64::from(k)).sin(), (0.07 * f64::from(k)).cos());
                 ukf.update(&z, |s| h * s).unwrap();
                 let gain = p * h.transpose() * (h * p * h.transpose() + r).try_inverse().unwrap();
                 x += gain * (z - h * x);

@@ -37,7 +37,7 @@ unsafe fn guarded(
     outcome.unwrap_or_else(|panic| {
         let reason = panic
             .downcast_ref::<&str>()
-            .map(|s| s.to_string())
+            .map(std::string::ToString::to_string)
             .or_else(|| panic.downcast_ref::<String>().cloned())
             .unwrap_or_else(|| "unknown".into());
         // The panic may have left the instance half-updated: only reset, get and free from here.
@@ -408,7 +408,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
         if size < bytes.len() {
             return Err(format!("the buffer holds {size} bytes, the state needs {}", bytes.len()));
         }
-        let buffer = output(serializedState as *mut u8, bytes.len(), "serializedState")?;
+        let buffer = output(serializedState.cast::<u8>(), bytes.len(), "serializedState")?;
         buffer.copy_from_slice(&bytes);
         Ok(fmi2OK)
     })
@@ -423,7 +423,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
 ) -> fmi2Status {
     guarded(c, "fmi2DeSerializeFMUstate", allowed::FMU_STATE, |instance| {
         let slot = out_ref(FMUstate, "FMUstate")?;
-        let bytes = input(serializedState as *const u8, size, "serializedState")?;
+        let bytes = input(serializedState.cast::<u8>(), size, "serializedState")?;
         let new_state = instance.deserialize_fmu_state(bytes)?;
         if !slot.is_null() {
             // The importer hands back a state to be overwritten: drop the old one if it is ours.

@@ -11,7 +11,9 @@ use crate::model::{Model, ModelEntry};
 use std::ffi::{CStr, CString};
 use std::path::PathBuf;
 
-/// States of the co-simulation state machine (FMI 2.0, section 4.2.4), as bits of a mask.
+/// States of the co-simulation state machine (FMI 2.0, section 4.2.4), as bits of a mask. Its
+/// `Fatal` state is never entered: fmi2Fatal says that the computations of every instance are
+/// corrupted, and instances share no mutable data; a caught panic puts its own instance in `Error`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LifeState {
     Instantiated = 1,
@@ -21,7 +23,6 @@ pub enum LifeState {
     StepCanceled = 16,
     Terminated = 32,
     Error = 64,
-    Fatal = 128,
     /// Model Exchange only.
     EventMode = 256,
     ContinuousTimeMode = 512,
@@ -37,6 +38,7 @@ pub enum Kind {
 }
 
 impl Kind {
+    #[must_use]
     pub fn name(self) -> &'static str {
         match self {
             Kind::CoSimulation => "Co-Simulation",
@@ -45,6 +47,7 @@ impl Kind {
     }
 
     /// The life states an instance of this kind passes through.
+    #[must_use]
     pub fn lives_in(self, life: LifeState) -> bool {
         let only = match self {
             Kind::CoSimulation => allowed::CS_ONLY_STATES,
@@ -56,6 +59,7 @@ impl Kind {
 }
 
 impl LifeState {
+    #[must_use]
     pub fn name(self) -> &'static str {
         match self {
             LifeState::Instantiated => "Instantiated",
@@ -65,12 +69,12 @@ impl LifeState {
             LifeState::StepCanceled => "StepCanceled",
             LifeState::Terminated => "Terminated",
             LifeState::Error => "Error",
-            LifeState::Fatal => "Fatal",
             LifeState::EventMode => "EventMode",
             LifeState::ContinuousTimeMode => "ContinuousTimeMode",
         }
     }
 
+    #[must_use]
     pub fn from_code(code: u32) -> Option<LifeState> {
         [
             LifeState::Instantiated,
@@ -94,6 +98,7 @@ impl LifeState {
 /// Exchange's only, those of section 4.2 Co-Simulation's only).
 pub mod allowed {
     use super::Kind;
+    #[allow(clippy::enum_glob_use, reason = "the masks list the standard's states by name")]
     use super::LifeState::*;
     const CS: u32 = Kind::CoSimulation as u32;
     const ME: u32 = Kind::ModelExchange as u32;
@@ -211,7 +216,7 @@ mod registry {
 
     /// Registers a new instance; false if `CAPACITY` instances are alive.
     pub fn insert(address: usize) -> bool {
-        let _writer = WRITER.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        let _writer = WRITER.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         if address <= FREED || find(address).is_some() {
             return false;
         }
@@ -228,7 +233,7 @@ mod registry {
 
     /// Unregisters an instance; false if it was not registered.
     pub fn remove(address: usize) -> bool {
-        let _writer = WRITER.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        let _writer = WRITER.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         match (address > FREED).then(|| find(address)).flatten() {
             Some(slot) => {
                 SLOTS[slot].store(FREED, Ordering::Release);
@@ -265,7 +270,7 @@ impl Logger {
                 status,
                 category.as_ptr(),
                 message.as_ptr(),
-            )
+            );
         }
     }
 }
@@ -349,6 +354,7 @@ pub struct DiscreteStates {
 }
 
 impl Instance {
+    #[must_use]
     pub fn new(
         entry: &'static ModelEntry,
         kind: Kind,
@@ -382,6 +388,7 @@ impl Instance {
 
     /// Moves the instance to the heap and registers it: the component handed to the importer,
     /// or None if [`MAX_INSTANCES`] are alive.
+    #[must_use]
     pub fn register(self) -> Option<fmi2Component> {
         let pointer = Box::into_raw(Box::new(self));
         if registry::insert(pointer as usize) {
@@ -402,7 +409,7 @@ impl Instance {
     #[inline]
     pub unsafe fn from_component<'a>(component: fmi2Component) -> Option<&'a mut Instance> {
         if registry::contains(component as usize) {
-            (component as *mut Instance).as_mut()
+            component.cast::<Instance>().as_mut()
         } else {
             None
         }
@@ -415,7 +422,7 @@ impl Instance {
     /// As [`Instance::from_component`].
     pub unsafe fn free(component: fmi2Component) {
         if registry::remove(component as usize) {
-            let mut instance = Box::from_raw(component as *mut Instance);
+            let mut instance = Box::from_raw(component.cast::<Instance>());
             instance.retire();
         }
     }
@@ -428,14 +435,12 @@ impl Instance {
         }
     }
 
+    #[must_use]
     pub fn info(&self) -> &'static ModelInfo {
         self.entry.info
     }
 
-    pub fn life(&self) -> LifeState {
-        self.life
-    }
-
+    #[must_use]
     pub fn time(&self) -> f64 {
         self.time
     }
@@ -497,12 +502,11 @@ impl Instance {
     pub fn set_debug_logging(&mut self, logging_on: bool, categories: &[String]) -> Result<(), String> {
         let mut indices = Vec::new();
         for category in categories {
-            match LOG_CATEGORIES.iter().position(|(k, _)| k == category) {
-                Some(i) => indices.push(i),
-                None => {
-                    let known: Vec<&str> = LOG_CATEGORIES.iter().map(|(k, _)| *k).collect();
-                    return Err(format!("unknown log category '{category}' (known: {})", known.join(", ")));
-                }
+            if let Some(i) = LOG_CATEGORIES.iter().position(|(k, _)| k == category) {
+                indices.push(i);
+            } else {
+                let known: Vec<&str> = LOG_CATEGORIES.iter().map(|(k, _)| *k).collect();
+                return Err(format!("unknown log category '{category}' (known: {})", known.join(", ")));
             }
         }
         if indices.is_empty() {
@@ -689,6 +693,7 @@ impl Instance {
         if let Some(kind) = kind {
             return Err(format!("cannot set {kind} '{}': only inputs and parameters can be set", info.name));
         }
+        #[allow(clippy::match_same_arms, reason = "one arm per row of the standard's table of fmi2SetXXX")]
         let ok = match (self.life, info.causality) {
             (LifeState::Instantiated | LifeState::InitializationMode, _) => true,
             (LifeState::StepComplete | LifeState::EventMode, Causality::Input) => true,
@@ -1132,7 +1137,7 @@ impl Instance {
         }
         self.own_snapshot(existing)?;
         // SAFETY: checked to be one of our live boxes; nothing else borrows it now.
-        unsafe { *(existing as *mut Snapshot) = snapshot };
+        unsafe { *existing.cast::<Snapshot>() = snapshot };
         Ok(existing)
     }
 
@@ -1172,7 +1177,7 @@ impl Instance {
         self.own_snapshot(pointer)?;
         self.snapshots.retain(|a| *a != pointer as usize);
         // SAFETY: one of our live boxes, now removed from the list.
-        drop(unsafe { Box::from_raw(pointer as *mut Snapshot) });
+        drop(unsafe { Box::from_raw(pointer.cast::<Snapshot>()) });
         Ok(())
     }
 

@@ -7,6 +7,7 @@ use std::path::PathBuf;
 /// The folder a `file:` URI names: `file:///path`, `file://localhost/path` and `file:/path`, with
 /// `%XX` escapes decoded (RFC 3986 section 2.1) and a Windows drive (`file:///C:/...`) kept as
 /// `C:/...`. `None` for another scheme, a remote host, a bad escape or a path that is not UTF-8.
+#[must_use]
 pub fn resource_folder(location: &str) -> Option<PathBuf> {
     let scheme_len = "file:".len();
     if location.len() < scheme_len || !location[..scheme_len].eq_ignore_ascii_case("file:") {

@@ -41,6 +41,11 @@ fn fnv1a(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325_u64, |hash, b| (hash ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3))
 }
 
+#[must_use]
+#[allow(
+    clippy::cast_possible_truncation,
+    reason = "lengths of the model's variable and state tables, of its GUID and of strings, all below 4 GiB"
+)]
 pub fn serialize(info: &ModelInfo, snapshot: &Snapshot) -> Vec<u8> {
     let mut payload = Vec::new();
     payload.extend((snapshot.life as u32).to_le_bytes());

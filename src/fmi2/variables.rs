@@ -65,6 +65,7 @@ pub struct ModelInfo {
 
 impl ModelInfo {
     /// The value reference of the variable called `name`.
+    #[must_use]
     pub fn index_of(&self, name: &str) -> Option<usize> {
         self.variables.iter().position(|v| v.name == name)
     }
@@ -101,6 +102,7 @@ pub struct Values {
 
 impl Values {
     /// Start values of every variable (outputs start at zero until first computed).
+    #[must_use]
     pub fn new(variables: &[VariableInfo]) -> Values {
         let n = variables.len();
         let mut values = Values {
@@ -128,15 +130,18 @@ impl Values {
         values
     }
 
+    #[must_use]
     pub fn len(&self) -> usize {
         self.types.len()
     }
 
+    #[must_use]
     pub fn is_empty(&self) -> bool {
         self.types.is_empty()
     }
 
     /// The value of `vr`, of the variable's type.
+    #[must_use]
     pub fn get(&self, vr: usize) -> Option<Value> {
         Some(match self.types.get(vr)? {
             VarType::Real => Value::Real(self.reals[vr]),
@@ -147,6 +152,7 @@ impl Values {
     }
 
     /// Every value in value-reference order (serializing an FMU state).
+    #[must_use]
     pub fn slots(&self) -> Vec<Value> {
         (0..self.len()).filter_map(|vr| self.get(vr)).collect()
     }
@@ -176,6 +182,7 @@ impl Values {
 
     /// d/dt of a Real input over the coming step (0 unless the importer set a derivative).
     #[inline]
+    #[must_use]
     pub fn rate(&self, vr: usize) -> f64 {
         self.rates.get(vr).copied().unwrap_or(0.0)
     }
@@ -190,6 +197,7 @@ impl Values {
 
     /// Whether some input may be on a ramp (a rate may be non-zero); false: every rate is zero.
     #[inline]
+    #[must_use]
     pub fn ramped(&self) -> bool {
         self.ramped
     }
@@ -216,6 +224,7 @@ impl Values {
         }
     }
 
+    #[must_use]
     pub fn rates(&self) -> &[f64] {
         &self.rates
     }
@@ -238,10 +247,12 @@ impl Values {
     /// The Real at `vr` (NaN for a variable of another type: its Real slot is never written by the
     /// runtime).
     #[inline]
+    #[must_use]
     pub fn real(&self, vr: usize) -> f64 {
         self.reals.get(vr).copied().unwrap_or(f64::NAN)
     }
 
+    #[must_use]
     pub fn integer(&self, vr: usize) -> i32 {
         if self.is(vr, VarType::Integer) {
             self.integers[vr]
@@ -250,10 +261,12 @@ impl Values {
         }
     }
 
+    #[must_use]
     pub fn boolean(&self, vr: usize) -> bool {
         self.is(vr, VarType::Boolean) && self.booleans[vr]
     }
 
+    #[must_use]
     pub fn string(&self, vr: usize) -> &str {
         if self.is(vr, VarType::String) {
             &self.strings[vr]

@@ -77,6 +77,7 @@ pub const REFERENCES: Block = Block {
 };
 
 /// The two actuator forces a controller commands, with the inputs each depends on directly.
+#[must_use]
 pub const fn actuator_forces(front: Dependencies, rear: Dependencies) -> [Variable; 2] {
     [
         output("u1", "N", "Front actuator force, connect to the HalfCar input u1").depends_on(front),

@@ -93,46 +93,54 @@ impl Variable {
     }
 
     /// The accepted range `[min, max]`, both bounds included.
+    #[must_use]
     pub const fn range(mut self, min: f64, max: f64) -> Variable {
         self.min = min;
         self.max = max;
         self
     }
 
+    #[must_use]
     pub const fn unit(mut self, unit: &'static str) -> Variable {
         self.unit = unit;
         self
     }
 
+    #[must_use]
     pub const fn describe(mut self, description: &'static str) -> Variable {
         self.description = description;
         self
     }
 
     /// A parameter that may change between communication steps.
+    #[must_use]
     pub const fn tunable(mut self) -> Variable {
         self.variability = Variability::Tunable;
         self
     }
 
     /// A continuous state of the model (its derivative `der(name)` is added for Model Exchange).
+    #[must_use]
     pub const fn state(mut self) -> Variable {
         self.state = true;
         self
     }
 
+    #[must_use]
     pub const fn depends_on(mut self, dependencies: Dependencies) -> Variable {
         self.depends_on = dependencies;
         self
     }
 
     /// The Rust name of the variable in a typed block struct: lower case, `(`/`)` dropped.
+    #[must_use]
     pub fn field_name(&self) -> String {
         self.name.to_ascii_lowercase().replace(['(', ')'], "")
     }
 }
 
 /// A fixed Real parameter.
+#[must_use]
 pub const fn parameter(name: &'static str, start: f64, unit: &'static str, description: &'static str) -> Variable {
     let mut v = Variable::new(name, VarType::Real, Causality::Parameter, Variability::Fixed);
     v.start = Some(StartValue::Real(start));
@@ -142,6 +150,7 @@ pub const fn parameter(name: &'static str, start: f64, unit: &'static str, descr
 }
 
 /// A fixed Integer parameter.
+#[must_use]
 pub const fn integer_parameter(name: &'static str, start: i32, description: &'static str) -> Variable {
     let mut v = Variable::new(name, VarType::Integer, Causality::Parameter, Variability::Fixed);
     v.start = Some(StartValue::Integer(start));
@@ -150,6 +159,7 @@ pub const fn integer_parameter(name: &'static str, start: i32, description: &'st
 }
 
 /// A fixed Boolean parameter.
+#[must_use]
 pub const fn boolean_parameter(name: &'static str, start: bool, description: &'static str) -> Variable {
     let mut v = Variable::new(name, VarType::Boolean, Causality::Parameter, Variability::Fixed);
     v.start = Some(StartValue::Boolean(start));
@@ -158,6 +168,7 @@ pub const fn boolean_parameter(name: &'static str, start: bool, description: &'s
 }
 
 /// A fixed String parameter.
+#[must_use]
 pub const fn string_parameter(name: &'static str, start: &'static str, description: &'static str) -> Variable {
     let mut v = Variable::new(name, VarType::String, Causality::Parameter, Variability::Fixed);
     v.start = Some(StartValue::String(start));
@@ -166,6 +177,7 @@ pub const fn string_parameter(name: &'static str, start: &'static str, descripti
 }
 
 /// A continuous Real input, starting at 0.
+#[must_use]
 pub const fn input(name: &'static str, unit: &'static str, description: &'static str) -> Variable {
     let mut v = Variable::new(name, VarType::Real, Causality::Input, Variability::Continuous);
     v.start = Some(StartValue::Real(0.0));
@@ -175,6 +187,7 @@ pub const fn input(name: &'static str, unit: &'static str, description: &'static
 }
 
 /// A continuous Real output.
+#[must_use]
 pub const fn output(name: &'static str, unit: &'static str, description: &'static str) -> Variable {
     let mut v = Variable::new(name, VarType::Real, Causality::Output, Variability::Continuous);
     v.unit = unit;
@@ -183,6 +196,7 @@ pub const fn output(name: &'static str, unit: &'static str, description: &'stati
 }
 
 /// A local continuous Real state (Model Exchange), not an output.
+#[must_use]
 pub const fn local_state(name: &'static str, unit: &'static str, description: &'static str) -> Variable {
     let mut v = Variable::new(name, VarType::Real, Causality::Local, Variability::Continuous);
     v.unit = unit;
@@ -192,6 +206,7 @@ pub const fn local_state(name: &'static str, unit: &'static str, description: &'
 }
 
 /// A Real calculated parameter (a result of the design, fixed after initialization).
+#[must_use]
 pub const fn calculated(name: &'static str, unit: &'static str, description: &'static str) -> Variable {
     let mut v = Variable::new(name, VarType::Real, Causality::CalculatedParameter, Variability::Fixed);
     v.unit = unit;
@@ -200,6 +215,7 @@ pub const fn calculated(name: &'static str, unit: &'static str, description: &'s
 }
 
 /// An Integer calculated parameter.
+#[must_use]
 pub const fn calculated_integer(name: &'static str, description: &'static str) -> Variable {
     let mut v = Variable::new(name, VarType::Integer, Causality::CalculatedParameter, Variability::Fixed);
     v.description = description;

@@ -32,11 +32,13 @@ pub const UNITS: &[(&str, &[(&str, i32)])] = &[
 ];
 
 /// The base-unit exponents of `unit`, if it is one of ours.
+#[must_use]
 pub fn base_units(unit: &str) -> Option<&'static [(&'static str, i32)]> {
     UNITS.iter().find(|(name, _)| *name == unit).map(|(_, exponents)| *exponents)
 }
 
 /// The unit of the time derivative of a quantity in `unit` (`der(x)` of a state).
+#[must_use]
 pub fn derivative_unit(unit: &str) -> Option<&'static str> {
     Some(match unit {
         "m" => "m/s",

@@ -54,6 +54,7 @@ pub const GRAVITY: f64 = 9.81;
 
 /// The straight line through the curve's point carrying `load` (linearly interpolated) and its
 /// last point: (its zero, its slope) = (clearance, stiffness). NaN if no segment carries `load`.
+#[must_use]
 pub const fn secant_stop(curve: &[(f64, f64)], load: f64) -> (f64, f64) {
     if curve.is_empty() {
         return (f64::NAN, f64::NAN);

@@ -30,6 +30,7 @@ pub const BANDS: [ComfortBand; 6] = [
 
 /// The reactions whose range holds `a_w` (one, or two where the standard's ranges overlap), each
 /// range closed below and open above; none for a negative or non-finite value.
+#[must_use]
 pub fn bands(a_w: f64) -> Vec<&'static ComfortBand> {
     if !(a_w.is_finite() && a_w >= 0.0) {
         return Vec::new();
@@ -39,6 +40,7 @@ pub fn bands(a_w: f64) -> Vec<&'static ComfortBand> {
 
 /// The reactions of [`bands`] joined by " / ", e.g. "a little / fairly uncomfortable" for
 /// 0.55 m/s^2; "-" for no value.
+#[must_use]
 pub fn describe(a_w: f64) -> String {
     let found = bands(a_w);
     match found.as_slice() {

@@ -95,6 +95,7 @@ impl RoadClass {
 
     /// Gd(n0), m^3: the geometric mean of the class's range (ISO 8608:2016 Table; see the module
     /// docs for the published reproductions).
+    #[must_use]
     pub fn gd_n0(self) -> f64 {
         match self {
             RoadClass::A => 16e-6,
@@ -109,18 +110,21 @@ impl RoadClass {
     }
 
     /// Gd(n) = Gd(n0) (n / n0)^-2, m^3, at a spatial frequency n > 0 (cycles/m).
+    #[must_use]
     pub fn displacement_psd(self, n: f64) -> f64 {
         let ratio = N0 / n;
         self.gd_n0() * ratio * ratio
     }
 
     /// The class of a letter 'A'..'H' (either case).
+    #[must_use]
     pub fn from_letter(letter: char) -> Option<RoadClass> {
         let index = "ABCDEFGH".find(letter.to_ascii_uppercase())?;
         RoadClass::ALL.get(index).copied()
     }
 
     /// Its letter.
+    #[must_use]
     pub fn letter(self) -> char {
         b"ABCDEFGH"[self as usize] as char
     }
@@ -154,6 +158,7 @@ pub struct Line {
 
 impl Iso8608Road {
     /// Class, seed and length with the default resolution and the standard's band.
+    #[must_use]
     pub fn new(class: RoadClass, seed: u64, length: f64) -> Iso8608Road {
         Iso8608Road { class, seed, length, step: DEFAULT_STEP, band: STANDARD_BAND }
     }
@@ -237,6 +242,7 @@ pub struct SplitMix64 {
 }
 
 impl SplitMix64 {
+    #[must_use]
     pub fn new(seed: u64) -> SplitMix64 {
         SplitMix64 { state: seed }
     }
@@ -351,7 +357,7 @@ mod tests {
     #[test]
     fn taylor_sin_cos_agree_with_libm_to_a_few_ulp() {
         for m in 0..=4096 {
-            let t = m as f64 / 8192.0;
+            let t = f64::from(m) / 8192.0;
             let (s, c) = sin_cos_turns(t);
             let (ls, lc) = (TAU * t).sin_cos();
             assert!((s - ls).abs() < 4e-16 && (c - lc).abs() < 4e-16, "t = {t}: {s} {c} vs {ls} {lc}");

@@ -31,6 +31,7 @@ pub struct Axles<T> {
 }
 
 /// The static tyre loads, N.
+#[must_use]
 pub fn static_loads(p: &HalfCarParameters) -> Axles<f64> {
     let wheelbase = p.b1 + p.b2;
     Axles {
@@ -62,6 +63,7 @@ pub struct BodyAcceleration {
 }
 
 impl BodyAcceleration {
+    #[must_use]
     pub fn new(plant: &HalfCarMatrices) -> BodyAcceleration {
         let (a, b, _, _) = state_space_parts(&plant.system);
         let row = |i: usize| -> Vec<f64> {
@@ -86,11 +88,13 @@ impl BodyAcceleration {
 }
 
 /// F_dyn = -k_t (x_w - road) from the tyre deflections x_w - road, N.
+#[must_use]
 pub fn dynamic_tyre_load(tyre_stiffness: f64, tyre_deflection: &[f64]) -> Vec<f64> {
     tyre_deflection.iter().map(|t| -tyre_stiffness * t).collect()
 }
 
 /// RMS of the dynamic tyre load over the static load, per axle, from the tyre deflections.
+#[must_use]
 pub fn road_holding(p: &HalfCarParameters, tyre_deflection_front: &[f64], tyre_deflection_rear: &[f64]) -> Axles<f64> {
     let loads = static_loads(p);
     Axles {
@@ -108,6 +112,7 @@ pub struct WorkingSpace {
 }
 
 /// RMS and peak |s| of a suspension deflection trace.
+#[must_use]
 pub fn working_space(deflection: &[f64]) -> WorkingSpace {
     WorkingSpace { rms: rms(deflection), peak: deflection.iter().fold(0.0, |m: f64, s| m.max(s.abs())) }
 }

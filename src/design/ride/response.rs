@@ -62,6 +62,7 @@ impl RideOutput {
     ];
 
     /// A short name (the keys of tests/reference/ride/ride_responses.json).
+    #[must_use]
     pub fn name(self) -> &'static str {
         match self {
             RideOutput::BodyHeave => "x_b",
@@ -77,11 +78,13 @@ impl RideOutput {
 }
 
 /// The delay of the rear road input, (b1 + b2) / v, s.
+#[must_use]
 pub fn wheelbase_delay(p: &HalfCarParameters, speed: f64) -> f64 {
     (p.b1 + p.b2) / speed
 }
 
 /// `count` frequencies from `lo` to `hi` (Hz), equally spaced in log f (both ends included).
+#[must_use]
 pub fn log_frequencies(lo: f64, hi: f64, count: usize) -> Vec<f64> {
     match count {
         0 => Vec::new(),
@@ -99,11 +102,13 @@ pub struct RideResponse {
 }
 
 impl RideResponse {
+    #[must_use]
     pub fn get(&self, output: RideOutput) -> C64 {
         self.values[output as usize]
     }
 
     /// The seat acceleration a_b - l phi'' at a point `l` (m) ahead of the centre of mass.
+    #[must_use]
     pub fn seat_acceleration(&self, l: f64) -> C64 {
         self.get(RideOutput::BodyAcceleration) - self.get(RideOutput::PitchAcceleration) * l
     }
@@ -195,12 +200,14 @@ impl RideModel {
     }
 
     /// The model: inputs [d1, d2], outputs [`RideOutput::ALL`].
+    #[must_use]
     pub fn system(&self) -> &StateSpace {
         &self.system
     }
 
     /// (H_front, H_rear) at `frequency` (Hz): the responses to d1 and to d2 alone. `None` on a
     /// pole.
+    #[must_use]
     pub fn axle_responses(&self, frequency: f64) -> Option<([C64; 8], [C64; 8])> {
         let s = C64::new(0.0, TAU * frequency);
         let g = evaluate(&self.evaluation, s)?;
@@ -217,6 +224,7 @@ impl RideModel {
     }
 
     /// H_front + H_rear e^(-jw tau) at `frequency` (Hz) with the rear input `delay` (s) later.
+    #[must_use]
     pub fn response(&self, frequency: f64, delay: f64) -> Option<RideResponse> {
         let (front, rear) = self.axle_responses(frequency)?;
         let shift = C64::from_polar(1.0, -TAU * frequency * delay);

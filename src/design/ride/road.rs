@@ -202,6 +202,7 @@ impl ChirpProfile {
     }
 
     /// n(s), cycles/m, at `s` metres into the sweep.
+    #[must_use]
     pub fn frequency_at(&self, s: f64) -> f64 {
         let (na, nb, big_s) = (self.start_frequency, self.end_frequency, self.length);
         if self.is_linear() {
@@ -212,6 +213,7 @@ impl ChirpProfile {
     }
 
     /// theta(s), rad.
+    #[must_use]
     pub fn phase(&self, s: f64) -> f64 {
         let (na, nb, big_s) = (self.start_frequency, self.end_frequency, self.length);
         if self.is_linear() {
@@ -237,6 +239,7 @@ impl ChirpProfile {
     }
 
     /// s_end: the distance from `start` where the profile ends (its last zero), m.
+    #[must_use]
     pub fn end(&self) -> f64 {
         self.end
     }
@@ -296,21 +299,25 @@ impl SampledProfile {
     }
 
     /// The sample spacing dx, m.
+    #[must_use]
     pub fn step(&self) -> f64 {
         self.step
     }
 
     /// The period K dx, m.
+    #[must_use]
     pub fn period(&self) -> f64 {
         self.step * self.heights.len() as f64
     }
 
     /// The sampled heights h_j = h(j dx).
+    #[must_use]
     pub fn heights(&self) -> &[f64] {
         &self.heights
     }
 
     /// The sampled slopes m_j = dh/dx(j dx).
+    #[must_use]
     pub fn slopes(&self) -> &[f64] {
         &self.slopes
     }
@@ -472,16 +479,19 @@ impl TableProfile {
     }
 
     /// The table's distances x_i, m.
+    #[must_use]
     pub fn distances(&self) -> &[f64] {
         &self.distances
     }
 
     /// The table's heights y_i, m.
+    #[must_use]
     pub fn heights(&self) -> &[f64] {
         &self.heights
     }
 
     /// The slopes m_i used at the samples.
+    #[must_use]
     pub fn slopes(&self) -> &[f64] {
         &self.slopes
     }
@@ -562,7 +572,7 @@ mod tests {
         let dp = |x: f64| -1.0 + 4.0 * x - 1.5 * x * x;
         let (a, b) = (0.3, 0.7);
         for k in 0..=10 {
-            let x = a + (b - a) * k as f64 / 10.0;
+            let x = a + (b - a) * f64::from(k) / 10.0;
             let (h, d) = hermite((x - a) / (b - a), b - a, p(a), dp(a), p(b), dp(b));
             assert!((h - p(x)).abs() < 1e-14 && (d - dp(x)).abs() < 1e-13, "{x}: {h} {d}");
         }

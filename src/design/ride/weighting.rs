@@ -87,24 +87,28 @@ impl Weighting {
     }
 
     /// W(j 2 pi f) from the product of the four factors.
+    #[must_use]
     pub fn response(&self, frequency: f64) -> C64 {
         let s = C64::new(0.0, TAU * frequency);
         self.sections().iter().map(|sec| sec.at(s)).product()
     }
 
     /// |W(j 2 pi f)|.
+    #[must_use]
     pub fn magnitude(&self, frequency: f64) -> f64 {
         self.response(frequency).norm()
     }
 
     /// The filter as a state-space system (8 states, one input, one output, D = 0): the four
     /// sections in cascade, each with the states [w x1, x1'] of its controllable canonical form.
+    #[must_use]
     pub fn state_space(&self) -> StateSpace {
         realize(&self.sections())
     }
 }
 
 /// The root mean square of a trace, sqrt(sum x_k^2 / N); 0 for an empty trace.
+#[must_use]
 pub fn rms(values: &[f64]) -> f64 {
     if values.is_empty() {
         return 0.0;
