@@ -73,6 +73,10 @@ fn null_component_and_null_arguments_are_refused() {
     unsafe {
         assert_eq!(fmi2DoStep(null_mut(), 0.0, 1e-3, 1), fmi2Error);
         assert_eq!(fmi2GetReal(null_mut(), &reference, 1, &mut value), fmi2Error);
+        assert_eq!(fmi2SetReal(null_mut(), &reference, 1, &value), fmi2Error);
+        assert_eq!(fmi2SetupExperiment(null_mut(), 0, 0.0, 0.0, 0, 0.0), fmi2Error);
+        assert_eq!(fmi2EnterInitializationMode(null_mut()), fmi2Error);
+        assert_eq!(fmi2Terminate(null_mut()), fmi2Error);
         assert_eq!(fmi2Reset(null_mut()), fmi2Error);
         fmi2FreeInstance(null_mut());
         let fmu = initialized(&[]);
@@ -82,24 +86,35 @@ fn null_component_and_null_arguments_are_refused() {
         assert_eq!(fmi2SetReal(fmu.component, &reference, 1, null()), fmi2Error);
         assert_eq!(fmi2GetFMUstate(fmu.component, null_mut()), fmi2Error);
         assert_eq!(fmi2SerializedFMUstateSize(fmu.component, null_mut(), &mut 0), fmi2Error);
+        let mut state: fmi2FMUstate = null_mut();
+        assert_eq!(fmi2GetFMUstate(fmu.component, &mut state), fmi2OK);
+        assert_eq!(fmi2SerializedFMUstateSize(fmu.component, state, null_mut()), fmi2Error);
+        assert!(fmu.last_error().contains("argument 'size' is a null pointer"), "{}", fmu.last_error());
+        assert_eq!(fmi2FreeFMUstate(fmu.component, &mut state), fmi2OK);
         // Zero-length arrays may be null.
         assert_eq!(fmi2GetReal(fmu.component, null(), 0, null_mut()), fmi2OK);
         let functions = callbacks(&fmu.log);
         let guid = CString::new(halfcar_fmu::generated::halfcar::INFO.guid).unwrap();
         assert!(fmi2Instantiate(null(), fmi2CoSimulation, guid.as_ptr(), null(), &functions, 0, 0).is_null());
         assert!(fmi2Instantiate(c"x".as_ptr(), fmi2CoSimulation, guid.as_ptr(), null(), null(), 0, 0).is_null());
+        assert!(fmi2Instantiate(c"x".as_ptr(), fmi2CoSimulation, null(), null(), &functions, 0, 0).is_null());
+        // The process lives on: the instance still steps.
+        assert_eq!(fmu.step(0.0, 1e-3), fmi2OK);
     }
 }
 
 #[test]
 fn bad_values_are_refused_and_nothing_is_stored() {
     let fmu = halfcar();
-    let cases: [(usize, f64, &str); 5] = [
+    let cases: [(usize, f64, &str); 8] = [
         (vr::M_B, -1.0, "out of range"),
         (vr::M_B, 0.0, "out of range"),
         (vr::K_TF, -5.0, "out of range"),
         (vr::U1, f64::NAN, "not finite"),
         (vr::U2, f64::INFINITY, "not finite"),
+        (vr::U2, f64::NEG_INFINITY, "not finite"),
+        (vr::X_B, 1.0, "cannot set output 'x_b'"),
+        (999, 1.0, "unknown value reference 999"),
     ];
     for (reference, value, expected) in cases {
         assert_eq!(fmu.set_real(reference, value), fmi2Error);
@@ -115,6 +130,8 @@ fn bad_values_are_refused_and_nothing_is_stored() {
     unsafe {
         assert_eq!(fmi2EnterInitializationMode(fmu.component), fmi2OK);
     }
+    assert_eq!(fmu.step(0.0, 1e-3), fmi2Error);
+    assert!(fmu.last_error().contains("not allowed in state InitializationMode"), "{}", fmu.last_error());
     assert_eq!(fmu.real(vr::U1), 0.0);
     assert_eq!(fmu.real(vr::M_B), 1794.01);
 }
@@ -134,8 +151,10 @@ fn wrong_variables_and_types_are_refused() {
     let mut integer = 0;
     assert_eq!(unsafe { fmi2GetInteger(fmu.component, &real_reference, 1, &mut integer) }, fmi2Error);
     assert!(fmu.last_error().contains("not of type Integer"));
-    let boolean_reference = vr::REAR_DELAY_ENABLED as fmi2ValueReference;
     let mut flag = 0;
+    assert_eq!(unsafe { fmi2GetBoolean(fmu.component, &real_reference, 1, &mut flag) }, fmi2Error);
+    assert!(fmu.last_error().contains("not of type Boolean"), "{}", fmu.last_error());
+    let boolean_reference = vr::REAR_DELAY_ENABLED as fmi2ValueReference;
     assert_eq!(unsafe { fmi2GetBoolean(fmu.component, &boolean_reference, 1, &mut flag) }, fmi2OK);
     assert_eq!(flag, fmi2True);
     for step in [0.0, -1e-3, f64::NAN] {
@@ -153,6 +172,8 @@ fn instantiate_refuses_a_wrong_guid_and_model_exchange_where_it_is_not_offered()
         .err()
         .expect("a wrong GUID is refused");
     assert!(log.iter().any(|m| m.contains("GUID mismatch")), "{log:?}");
+    let log = Fmu::instantiate(&vr::INFO, 7, vr::INFO.guid, None).err().expect("an unknown fmuType is refused");
+    assert!(log.iter().any(|m| m.contains("unknown fmuType 7")), "{log:?}");
     // Every continuous-time model offers Model Exchange, with states or (a static controller)
     // without; the sampled-data UKF_STC is co-simulation only and says so.
     let mut co_simulation_only = Vec::new();
@@ -181,6 +202,9 @@ fn restored_fmu_state_continues_bit_for_bit() {
     assert_eq!(unsafe { fmi2SetFMUstate(fmu.component, state) }, fmi2OK);
     let second = run(&fmu, 2.9, 1e-3, 400);
     assert_eq!(first, second);
+    // The state is kept: restored once more, it continues identically again.
+    assert_eq!(unsafe { fmi2SetFMUstate(fmu.component, state) }, fmi2OK);
+    assert_eq!(run(&fmu, 2.9, 1e-3, 400), first);
     assert!(first.iter().any(|(x_b, _)| x_b.abs() > 1e-3), "the bump must be inside the compared run");
 
     // Serialized into a fresh instance, the state continues identically too.
@@ -216,7 +240,8 @@ fn broken_or_foreign_serialized_states_are_refused() {
     let mut foreign = bytes.clone();
     foreign[30] ^= 0x01; // inside the GUID
     let garbage = vec![7 as fmi2Byte; size];
-    let cases: [(&[fmi2Byte], &str); 5] = [
+    let cases: [(&[fmi2Byte], &str); 6] = [
+        (&bytes[..0], "marker"),
         (&bytes[..size - 9], "invalid"),
         (&flipped, "checksum"),
         (&foreign, "belongs to GUID"),
@@ -229,6 +254,13 @@ fn broken_or_foreign_serialized_states_are_refused() {
         assert_eq!(status, fmi2Error);
         assert!(restored.is_null());
         assert!(fmu.last_error().contains(expected), "{expected}: {}", fmu.last_error());
+    }
+    // Nothing is lost: the intact bytes still restore.
+    let mut restored: fmi2FMUstate = null_mut();
+    unsafe {
+        assert_eq!(fmi2DeSerializeFMUstate(fmu.component, bytes.as_ptr(), size, &mut restored), fmi2OK);
+        assert_eq!(fmi2SetFMUstate(fmu.component, restored), fmi2OK);
+        assert_eq!(fmi2FreeFMUstate(fmu.component, &mut restored), fmi2OK);
     }
     // A pointer that is not one of our states is refused, not dereferenced.
     let mut not_a_state = 0u64;
