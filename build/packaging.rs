@@ -124,10 +124,11 @@ pub fn link_fmu_library(manifest_dir: &Path, archive: &Path, out_dir: &Path) -> 
 }
 
 /// The files of `folder` (not its subfolders), by name in sorted order: an FMU's `resources/`.
-/// No folder: no resources.
+/// No folder: no resources. A folder that is missing is not watched (cargo would count it as changed
+/// at every build and rerun this script); build.rs watches `src/interface`, where it would appear.
 pub fn resource_files(folder: &Path) -> Vec<(String, Vec<u8>)> {
-    println!("cargo:rerun-if-changed={}", folder.display());
     let Ok(entries) = fs::read_dir(folder) else { return Vec::new() };
+    println!("cargo:rerun-if-changed={}", folder.display());
     let mut files: Vec<(String, Vec<u8>)> = entries
         .filter_map(Result::ok)
         .filter(|e| e.path().is_file())
