@@ -9,7 +9,7 @@
 
 use halfcar_fmu::fmi2::abi::*;
 use halfcar_fmu::fmi2::types::*;
-use halfcar_fmu::fmi2::variables::{Causality, StartValue, VarType, VariableInfo};
+use halfcar_fmu::fmi2::variables::{Causality, ModelInfo, StartValue, VarType, VariableInfo};
 use halfcar_fmu::models::MODELS;
 use std::ffi::CString;
 
@@ -91,56 +91,66 @@ fn outside(info: &VariableInfo, bound: f64, below: bool) -> f64 {
     }
 }
 
-#[test]
-fn every_declared_bound_is_accepted_and_the_next_value_beyond_it_refused() {
+/// The bounds of one model: (how many were checked, failures, controller designs refused at a bound).
+fn check_bounds(info: &'static ModelInfo) -> (usize, Vec<String>, Vec<String>) {
     let mut checked = 0;
     let mut failures = Vec::new();
     let mut design_refusals = Vec::new();
-    for entry in MODELS {
-        let info = entry.info;
-        for (vr, variable) in info.variables.iter().enumerate() {
-            let settable = matches!(variable.causality, Causality::Parameter | Causality::Input);
-            if !settable || !matches!(variable.var_type, VarType::Real | VarType::Integer) {
+    for (vr, variable) in info.variables.iter().enumerate() {
+        let settable = matches!(variable.causality, Causality::Parameter | Causality::Input);
+        if !settable || !matches!(variable.var_type, VarType::Real | VarType::Integer) {
+            continue;
+        }
+        for (bound, below) in [(variable.min, true), (variable.max, false)] {
+            // Nothing beyond the Integer type's own range is representable to try.
+            let type_limit = variable.var_type == VarType::Integer
+                && (bound == f64::from(fmi2Integer::MAX) || bound == f64::from(fmi2Integer::MIN));
+            if !bound.is_finite() || type_limit {
                 continue;
             }
-            for (bound, below) in [(variable.min, true), (variable.max, false)] {
-                // Nothing beyond the Integer type's own range is representable to try.
-                let type_limit = variable.var_type == VarType::Integer
-                    && (bound == f64::from(fmi2Integer::MAX) || bound == f64::from(fmi2Integer::MIN));
-                if !bound.is_finite() || type_limit {
-                    continue;
-                }
-                checked += 1;
-                let id = info.model_identifier;
-                let fmu = Instance::new(id, info.guid);
-                let start = match variable.start {
-                    Some(StartValue::Real(x)) => x,
-                    Some(StartValue::Integer(i)) => f64::from(i),
-                    _ => unreachable!("parameters and inputs have start values"),
-                };
-                let beyond = outside(variable, bound, below);
-                if fmu.set(vr, variable, beyond) != fmi2Error {
-                    failures.push(format!("{id}.{} = {beyond:e} (beyond {bound:e}) accepted", variable.name));
-                }
-                fmu.enter_initialization();
-                if fmu.get(vr, variable) != start {
-                    failures.push(format!("{id}.{}: the refused value was stored", variable.name));
-                }
-                if fmu.set(vr, variable, bound) != fmi2OK {
-                    failures.push(format!("{id}.{} = {bound:e} (its bound) refused by fmi2Set", variable.name));
-                    continue;
-                }
-                if fmu.exit_initialization() != fmi2OK {
-                    let refusal = format!("{id}.{} = {bound:e}", variable.name);
-                    if info.index_of("u1").is_some() && variable.causality == Causality::Parameter {
-                        design_refusals.push(refusal);
-                    } else {
-                        failures.push(format!("{refusal} (its bound) refused at initialization"));
-                    }
+            checked += 1;
+            let id = info.model_identifier;
+            let fmu = Instance::new(id, info.guid);
+            let start = match variable.start {
+                Some(StartValue::Real(x)) => x,
+                Some(StartValue::Integer(i)) => f64::from(i),
+                _ => unreachable!("parameters and inputs have start values"),
+            };
+            let beyond = outside(variable, bound, below);
+            if fmu.set(vr, variable, beyond) != fmi2Error {
+                failures.push(format!("{id}.{} = {beyond:e} (beyond {bound:e}) accepted", variable.name));
+            }
+            fmu.enter_initialization();
+            if fmu.get(vr, variable) != start {
+                failures.push(format!("{id}.{}: the refused value was stored", variable.name));
+            }
+            if fmu.set(vr, variable, bound) != fmi2OK {
+                failures.push(format!("{id}.{} = {bound:e} (its bound) refused by fmi2Set", variable.name));
+                continue;
+            }
+            if fmu.exit_initialization() != fmi2OK {
+                let refusal = format!("{id}.{} = {bound:e}", variable.name);
+                if info.index_of("u1").is_some() && variable.causality == Causality::Parameter {
+                    design_refusals.push(refusal);
+                } else {
+                    failures.push(format!("{refusal} (its bound) refused at initialization"));
                 }
             }
         }
     }
+    (checked, failures, design_refusals)
+}
+
+#[test]
+fn every_declared_bound_is_accepted_and_the_next_value_beyond_it_refused() {
+    // One thread per model: the H-infinity syntheses at each bound take most of the time.
+    let results: Vec<_> = std::thread::scope(|scope| {
+        let workers: Vec<_> = MODELS.iter().map(|entry| scope.spawn(|| check_bounds(entry.info))).collect();
+        workers.into_iter().map(|w| w.join().expect("a model's bounds checked")).collect()
+    });
+    let checked: usize = results.iter().map(|r| r.0).sum();
+    let failures: Vec<String> = results.iter().flat_map(|r| r.1.clone()).collect();
+    let design_refusals: Vec<String> = results.iter().flat_map(|r| r.2.clone()).collect();
     assert!(checked > 150, "only {checked} bounds checked");
     println!("{checked} bounds; controller designs that fail at a bound: {}", design_refusals.join(", "));
     // failed syntheses or designs, and H-infinity designs of another order than the

@@ -57,6 +57,21 @@ echo "== cargo fmt --check, cargo clippy"
 cargo fmt --all --check
 cargo clippy --release --all-targets -- -D warnings
 
-# (e) Python and C-client tests against the packaged FMU
+# (e) Python and C-client tests against the packaged FMU, in two pytest processes, one per core of the
+# machine the suite is sized for (the tests are single-threaded): three long files in one, every other
+# file in the other. The convergence scans marked `slow` (docs/TESTING.md) run only with HALFCAR_SLOW=1.
 echo "== pytest tests/python"
-"$VENV/bin/python" -m pytest -q tests/python
+select=(-m "not slow")
+if [ "${HALFCAR_SLOW:-0}" = 1 ]; then select=(); fi
+long=(tests/python/test_default_steps.py tests/python/test_memcheck.py tests/python/test_ssp.py)
+logs="$(mktemp -d)"
+"$VENV/bin/python" -m pytest -q "${select[@]}" "${long[@]}" >"$logs/long.log" 2>&1 &
+long_pid=$!
+rest=0
+"$VENV/bin/python" -m pytest -q "${select[@]}" "${long[@]/#/--ignore=}" tests/python || rest=$?
+status=0
+wait "$long_pid" || status=$?
+echo "== pytest ${long[*]}"
+cat "$logs/long.log"
+rm -rf "$logs"
+[ "$rest" -eq 0 ] && [ "$status" -eq 0 ]

@@ -6,8 +6,8 @@
  * <inputs>, <outputs>: comma-separated value references ("-" for none); <states>: the number of
  * continuous states. Co-Simulation: instantiate, set up, initialize, set inputs and their
  * derivatives, step, read outputs and output derivatives, take an FMU state, serialize it,
- * de-serialize it, restore both, free them, a few refused calls (their messages are logged),
- * reset, initialize again, step, terminate, free. Model Exchange (when offered): initialize,
+ * de-serialize it, restore both, free one, a few refused calls (their messages are logged),
+ * reset, restore the other, step, terminate, free. Model Exchange (when offered): initialize,
  * event mode, continuous-time mode, states, derivatives, nominals, time, an integrator step, an
  * FMU state, terminate, free.
  *
@@ -127,12 +127,11 @@ int main(int argc, char **argv) {
     REFUSED(p_fmi2EnterEventMode(c));
     fmi2ValueReference unknown = 100000;
     REFUSED(p_fmi2GetReal(c, &unknown, 1, y));
-    /* the state outlives a reset and is freed with the instance */
+    /* the state outlives a reset, brings the instance back without a second initialization (an
+       H-infinity synthesis under valgrind is most of the run) and is freed with the instance */
     OK(p_fmi2Reset(c));
-    OK(p_fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
-    OK(p_fmi2EnterInitializationMode(c));
-    OK(p_fmi2ExitInitializationMode(c));
-    OK(p_fmi2DoStep(c, 0.0, h, fmi2True));
+    OK(p_fmi2SetFMUstate(c, state));
+    OK(p_fmi2DoStep(c, t, h, fmi2True));
     OK(p_fmi2Terminate(c));
     p_fmi2FreeInstance(c);
     p_fmi2FreeInstance(c); /* a second free is ignored */

@@ -13,6 +13,13 @@ from fmpy import read_model_description
 from support.fmi import FMU_PATH
 
 
+def pytest_configure(config):
+    config.addinivalue_line(
+        "markers",
+        "slow: a convergence scan of minutes (a million communication steps or more); tests/run.sh deselects it "
+        "unless HALFCAR_SLOW=1 (docs/TESTING.md lists each one and the faster test that covers it)")
+
+
 @pytest.fixture(scope="session")
 def fmu_path() -> Path:
     assert FMU_PATH.is_file(), f"{FMU_PATH} missing: run `cargo build --release` first"

@@ -165,7 +165,13 @@ def test_bad_call_to_a_controller_is_refused(name, state, call, expected):
 # ------------------------------------------------------------------------------ closed loops
 
 
-@pytest.mark.parametrize("name", CONTROLLERS)
+def by_cost(steps: dict) -> list:
+    """The controllers, those whose step is below 1e-4 s (a million steps or more over the 10 s bump in this
+    Python master) marked slow."""
+    return [pytest.param(n, marks=pytest.mark.slow) if steps[n] < 1e-4 else n for n in CONTROLLERS]
+
+
+@pytest.mark.parametrize("name", by_cost(CONVERGED_STEP))
 def test_closed_loop_converges_to_the_continuous_reference(name):
     h = CONVERGED_STEP[name]
     dev, ok, report = compare(name, h, 0.01)
@@ -178,7 +184,7 @@ def test_closed_loop_converges_to_the_continuous_reference(name):
         assert residual_x_b < 1e-6 and residual_phi < 1e-6
 
 
-@pytest.mark.parametrize("name", CONTROLLERS)
+@pytest.mark.parametrize("name", by_cost(USABLE_STEP))
 def test_largest_usable_communication_step(name):
     h = USABLE_STEP[name]
     _, ok, report = compare(name, h, 0.05)

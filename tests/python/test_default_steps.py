@@ -118,6 +118,7 @@ def test_the_default_step_is_the_largest_within_one_percent_with_input_derivativ
     assert not ok_larger, report_larger
 
 
+@pytest.mark.slow
 def test_the_held_input_steps_are_the_largest_within_one_percent(tmp_path, converged):
     """HELD_STEP with --hold: within both criteria at the step, out at the next step of GRID. The
     trace is the binary's (sampled every 1 ms, the reference's times), the peaks its table's (every

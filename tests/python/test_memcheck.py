@@ -1,6 +1,6 @@
 """valgrind memcheck over the whole life of every packaged FMU (tests/c/lifecycle.c): Co-Simulation
 with input and output derivatives, FMU states (taken, overwritten, serialized, de-serialized,
-restored, one left for fmi2FreeInstance), refused calls, reset and re-initialization, and Model
+restored, one restored after a reset and left for fmi2FreeInstance), refused calls, and Model
 Exchange where offered. Zero memcheck errors, zero bytes definitely or indirectly lost.
 
 Needs valgrind (Debian: apt-get install valgrind); skipped with the reason without it."""
