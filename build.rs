@@ -22,15 +22,6 @@
 //! the FMU library is a build-dependency, so this script can run it). The member package `library/`
 //! generates its own copy of the tables with library/build.rs.
 
-#![allow(
-    clippy::doc_markdown,
-    clippy::unreadable_literal,
-    clippy::wildcard_imports,
-    clippy::struct_excessive_bools,
-    clippy::cast_precision_loss,
-    reason = "src/interface, included here, follows the library's conventions (the allows of src/lib.rs)"
-)]
-
 use std::env;
 use std::fs;
 use std::path::PathBuf;

@@ -2,15 +2,6 @@
 //! (`crate::generated`), generated from `src/interface` exactly as the root package's build.rs does
 //! (the same modules; the packaging is the root's).
 
-#![allow(
-    clippy::doc_markdown,
-    clippy::unreadable_literal,
-    clippy::wildcard_imports,
-    clippy::struct_excessive_bools,
-    clippy::cast_precision_loss,
-    reason = "src/interface, included here, follows the library's conventions (the allows of src/lib.rs)"
-)]
-
 use std::env;
 use std::path::PathBuf;
 

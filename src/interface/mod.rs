@@ -7,6 +7,15 @@
 //! A model reads its parameters through the typed block structs, so a variable a model needs and
 //! its FMU does not declare is a compile error.
 
+// The build scripts include this module too; the reasons are those of the same allows in src/lib.rs.
+#![allow(
+    clippy::doc_markdown,
+    clippy::unreadable_literal,
+    clippy::wildcard_imports,
+    clippy::cast_precision_loss,
+    reason = "the paper's symbols in prose, its printed digits, the declaration vocabulary imported whole"
+)]
+
 pub mod blocks;
 pub mod fmus;
 pub mod spec;
