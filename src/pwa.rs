@@ -25,7 +25,22 @@
 //!
 //! (Where ||F|| tau <= 2 the direct series of e^{|F| tau} is used too, and the smaller bound
 //! kept.) Unlike |h_j F^2| e^{|F| tau}, K_j does not grow with the stiffness of decaying modes,
-//! so a step far from every surface is certified at once.
+//! so a step far from every surface is certified at once. Every step first tests
+//! p(a) > tau K1_j |z(a)| for every surface (K1_j, the K_j of the rows h_j F, bounds |p'| over the
+//! step), then the whole step with M_j = K_j |z(a)| (the weaker p(a) - |p'(a)| tau - M_j tau^2/2
+//! >= 0 first), and searches only where both fail.
+//!
+//! **Stiff modes.** K_j |z| adds the terms of h_j F^2 z in absolute value: where they cancel (a
+//! badly scaled or non-normal mode, a controller's fast decoupler) M_j is orders of magnitude
+//! above |p''|. In the search a second bound, also valid, is kept where smaller: Taylor from both
+//! ends, with p'' and p''' exact at a and b (the rows h_j F^2, h_j F^3) and K4_j the K_j of h_j F^4:
+//!
+//! ```text
+//! |p''(s)| <= max over e in {a, b} of (|p''(e)| + |p'''(e)| w/2)  +  K4_j |z(a)| w^2/8
+//! ```
+//!
+//! (each expansion grows away from its end, so the smaller of the two is at most its value at
+//! w/2): the cancelled terms enter only through w^2, which bisection shrinks.
 //!
 //! An interval on which that lower bound stays >= 0 is certified free of crossings of surface j.
 //! An interval that is neither certified nor ends on the other side is bisected (the halves'
@@ -36,9 +51,11 @@
 //! bracket no wider than `time_tolerance`, and the switch happens at the bracket's far end (just
 //! after the crossing), from which the exact step restarts in the new mode.
 //!
-//! Guarantee (up to the rounding of g in floating point): no crossing inside a step is missed,
-//! single or double, except a pair closer together than `time_tolerance` (an excursion beyond the
-//! surface of at most M_j tol^2 / 8).
+//! Guarantee (up to the rounding of g in floating point, and of the exact p'', p''', covered by a
+//! relative margin of K |z(a)|): no crossing inside a step is missed, single or double, except a
+//! pair closer together than `time_tolerance` (an excursion beyond the surface of at most
+//! M_j tol^2 / 8). Every bound is an upper bound of |p''| over the interval it is used on;
+//! they differ only in how many intervals the search examines.
 //!
 //! **The mode at a point** is the sign pattern: bit j is set where g_j > 0; where g_j = 0
 //! exactly, where its derivative (in the current mode) is > 0; where both vanish the bit keeps its
@@ -47,7 +64,7 @@
 //! the state into (chattering, sliding) produces switch after switch: more than `max_switches` in
 //! one step is an error, never a hang.
 
-use crate::lti::{apply_transition, exosystem_transition};
+use crate::lti::{all_finite, apply_columns, apply_transition, expm, try_exosystem_transition};
 use nalgebra::{DMatrix, DVector};
 use std::sync::Arc;
 
@@ -76,6 +93,9 @@ const BOUND_MARGIN: f64 = 1e-9;
 /// Most pieces the curvature bound K splits a step into (beyond, the pieces get longer and the
 /// bound looser, never wrong).
 const MAX_BOUND_PIECES: f64 = 4096.0;
+/// Rounding allowed for the exact p'', p''' of the Taylor bound, relative to K |z(a)| (the sum of
+/// the absolute terms of p'': n ulps of it and more).
+const PRODUCT_ROUNDING: f64 = 1e-12;
 
 /// One mode's dynamics: x' = a x + g w, w' = s w.
 #[derive(Clone, Debug, PartialEq)]
@@ -104,12 +124,79 @@ pub trait PiecewiseAffine {
 
 /// The inputs over one step: the exosystem's exact value, its phase and where the phase changes.
 pub trait Exosystem {
-    /// w at `time` (closed form: the stepping resets w from it at every segment and switch).
-    fn value(&self, time: f64) -> DVector<f64>;
+    /// w at `time` into `out` (closed form: the stepping resets w from it at every segment and
+    /// switch).
+    fn value(&self, time: f64, out: &mut [f64]);
     /// The phase on (from, to), an interval between two breakpoints.
     fn phase(&self, from: f64, to: f64) -> u64;
-    /// The breakpoints strictly inside (from, to), sorted.
-    fn breakpoints(&self, from: f64, to: f64) -> Vec<f64>;
+    /// Appends the breakpoints strictly inside (from, to) to `out`, sorted.
+    fn breakpoints(&self, from: f64, to: f64, out: &mut Vec<f64>);
+}
+
+/// w at `time` as a vector.
+fn value_of<E: Exosystem + ?Sized>(exo: &E, time: f64, m: usize) -> DVector<f64> {
+    let mut w = DVector::zeros(m);
+    exo.value(time, w.as_mut_slice());
+    w
+}
+
+/// The rows of a matrix by their non-zero entries: `out = M z` at the cost of those entries.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SparseRows {
+    /// Row r is entries `ends[r - 1]..ends[r]` (from 0 for r = 0) of `index` and `values`, in
+    /// column order.
+    ends: Vec<usize>,
+    index: Vec<usize>,
+    values: Vec<f64>,
+    columns: usize,
+}
+
+impl SparseRows {
+    pub fn new(m: &DMatrix<f64>) -> SparseRows {
+        let (mut ends, mut index, mut values) = (Vec::new(), Vec::new(), Vec::new());
+        for row in m.row_iter() {
+            for (j, v) in row.iter().enumerate().filter(|(_, v)| **v != 0.0) {
+                index.push(j);
+                values.push(*v);
+            }
+            ends.push(index.len());
+        }
+        SparseRows { ends, index, values, columns: m.ncols() }
+    }
+
+    pub fn rows(&self) -> usize {
+        self.ends.len()
+    }
+
+    /// The terms of entries `from..to` summed in column order (the dense product's sums less its
+    /// zero terms); an index beyond `z` counts as a zero.
+    #[inline(always)]
+    fn sum(&self, from: usize, to: usize, z: &[f64]) -> f64 {
+        let (Some(index), Some(values)) = (self.index.get(from..to), self.values.get(from..to)) else { return 0.0 };
+        let mut sum = 0.0;
+        for (j, v) in index.iter().zip(values) {
+            sum += v * z.get(*j).copied().unwrap_or(0.0);
+        }
+        sum
+    }
+
+    /// Row `r` times z (`z` has the matrix's number of columns).
+    #[inline]
+    pub fn row_dot(&self, r: usize, z: &[f64]) -> f64 {
+        let from = if r == 0 { 0 } else { self.ends[r - 1] };
+        self.sum(from, self.ends[r], z)
+    }
+
+    /// `out = M z` (the first `out.len()` rows).
+    #[inline]
+    pub fn apply(&self, z: &[f64], out: &mut [f64]) {
+        debug_assert_eq!(z.len(), self.columns);
+        let mut from = 0;
+        for (slot, to) in out.iter_mut().zip(&self.ends) {
+            *slot = self.sum(from, *to, z);
+            from = *to;
+        }
+    }
 }
 
 /// Limits of the search for switching instants.
@@ -157,8 +244,18 @@ struct ModeData {
     h: DMatrix<f64>,
     /// [h; h F]: the indicators and their derivatives in one product.
     hd: DMatrix<f64>,
+    /// `hd` by its non-zero entries.
+    sides: SparseRows,
+    /// [A | G]: dx/dt = [A | G] [x; w].
+    rhs: DMatrix<f64>,
+    /// h F.
+    hf: DMatrix<f64>,
     /// h F^2.
     hf2: DMatrix<f64>,
+    /// [h F^2; h F^3]: p'' and p''' of every surface in one product.
+    hf23: DMatrix<f64>,
+    /// h F^4.
+    hf4: DMatrix<f64>,
     /// |h F^2|, entrywise.
     hf2_abs: DMatrix<f64>,
     /// |F|, entrywise.
@@ -178,23 +275,42 @@ struct Transition {
 struct CurvatureBound {
     tau: f64,
     rows: DMatrix<f64>,
+    /// K_4 = max_i |h F^4 e^{F s_i}| e^{|F| d}: |p''''| <= K_4 |z(a)| (module docs, "Stiff modes").
+    rows4: DMatrix<f64>,
+    /// K_1 = max_i |h F e^{F s_i}| e^{|F| d}: |p'| <= K_1 |z(a)|.
+    rows1: DMatrix<f64>,
 }
 
-/// A small cache with round-robin eviction.
+/// A small cache with round-robin eviction; the last entry found is tried first.
 #[derive(Clone, Debug)]
 struct Cache<K, V> {
     entries: Vec<(K, V)>,
     next: usize,
     capacity: usize,
+    last: usize,
 }
 
 impl<K: PartialEq + Copy, V: Clone> Cache<K, V> {
     fn new(capacity: usize) -> Self {
-        Cache { entries: Vec::new(), next: 0, capacity }
+        Cache { entries: Vec::new(), next: 0, capacity, last: 0 }
     }
 
-    fn get(&self, key: K) -> Option<V> {
-        self.entries.iter().find(|(k, _)| *k == key).map(|(_, v)| v.clone())
+    fn find(&self, key: K) -> Option<usize> {
+        match self.entries.get(self.last) {
+            Some((k, _)) if *k == key => Some(self.last),
+            _ => self.entries.iter().position(|(k, _)| *k == key),
+        }
+    }
+
+    fn get(&mut self, key: K) -> Option<V> {
+        let index = self.find(key)?;
+        self.last = index;
+        Some(self.entries[index].1.clone())
+    }
+
+    /// The value of `key` without a clone (for `&self` callers).
+    fn peek(&self, key: K) -> Option<&V> {
+        self.find(key).map(|index| &self.entries[index].1)
     }
 
     fn insert(&mut self, key: K, value: V) {
@@ -209,6 +325,7 @@ impl<K: PartialEq + Copy, V: Clone> Cache<K, V> {
     fn clear(&mut self) {
         self.entries.clear();
         self.next = 0;
+        self.last = 0;
     }
 
     /// Drops the entry of `key` (before a replacement is inserted).
@@ -216,6 +333,7 @@ impl<K: PartialEq + Copy, V: Clone> Cache<K, V> {
         if let Some(index) = self.entries.iter().position(|(k, _)| *k == key) {
             self.entries.remove(index);
             self.next = 0;
+            self.last = 0;
         }
     }
 }
@@ -227,6 +345,37 @@ struct Point {
     z: DVector<f64>,
 }
 
+/// Room for one step, reused from step to step (a step at a seen length allocates nothing).
+#[derive(Clone, Debug, Default)]
+struct Workspace {
+    /// x at the start of the current segment, then at its end.
+    x: Vec<f64>,
+    /// [x; w] at the start and the end of the interval examined.
+    za: Vec<f64>,
+    zb: Vec<f64>,
+    /// |z| at the start.
+    z_abs: Vec<f64>,
+    /// [g; g'] at the start and the end.
+    sides_a: Vec<f64>,
+    sides_b: Vec<f64>,
+    /// The curvature bound M of each surface.
+    bound: Vec<f64>,
+    /// The step's start, its breakpoints and its end.
+    cuts: Vec<f64>,
+}
+
+impl Workspace {
+    fn size(&mut self, n: usize, m: usize, k: usize) {
+        self.x.resize(n, 0.0);
+        for z in [&mut self.za, &mut self.zb, &mut self.z_abs] {
+            z.resize(n + m, 0.0);
+        }
+        self.sides_a.resize(2 * k, 0.0);
+        self.sides_b.resize(2 * k, 0.0);
+        self.bound.resize(k, 0.0);
+    }
+}
+
 /// The exact stepper with its caches (transitions per (mode, phase, length)).
 #[derive(Clone, Debug)]
 pub struct PwaStepper {
@@ -234,6 +383,34 @@ pub struct PwaStepper {
     modes: Cache<(Mode, u64), Arc<ModeData>>,
     transitions: Cache<(Mode, u64, u64), Arc<Transition>>,
     bounds: Cache<(Mode, u64), Arc<CurvatureBound>>,
+    work: Workspace,
+}
+
+/// Whether every surface j stays on the side of `mode` over an interval of length `width` from
+/// g = `g` at its start, p'(s) bounded by `rate`: sigma_j g_j > width rate_j.
+fn far_from_every_surface(mode: Mode, g: &[f64], rate: &[f64], width: f64) -> bool {
+    g.iter().zip(rate).enumerate().all(|(j, (g, rate))| {
+        let p = if bit(mode, j) { *g } else { -*g };
+        p > width * rate
+    })
+}
+
+/// Whether no surface is crossed on an interval of length `width` whose ends have the sides
+/// `a`, `b` ([g; g']): every surface is on the side of `mode` at the end and the lower bound of
+/// its p over the interval, with |p''| <= `bound`, is >= 0 (module docs). A NaN certifies nothing.
+fn certified_free(mode: Mode, a: &[f64], b: &[f64], bound: &[f64], width: f64) -> bool {
+    let k = bound.len();
+    (0..k).all(|j| {
+        let on = bit(mode, j);
+        let sigma = if on { 1.0 } else { -1.0 };
+        let (p0, d0, p1, d1, m) = (sigma * a[j], sigma * a[k + j], sigma * b[j], sigma * b[k + j], bound[j]);
+        // p(s) >= p0 - |p'(0)| s - m s^2 / 2 >= 0 on [0, width] (the first parabola of
+        // `lower_bound`, weakened): the common case of a surface far away, without the rest
+        if p0 > 0.0 && p1 > 0.0 && p0 - d0.abs() * width - 0.5 * m * width * width >= 0.0 {
+            return true;
+        }
+        positive(b[j], b[k + j], on) == on && lower_bound(p0, d0, p1, d1, m, width) >= 0.0
+    })
 }
 
 /// The side of a surface at a point: the mode-bit rule of the module docs.
@@ -294,14 +471,22 @@ impl ModeData {
                 return Err(format!("{name} of mode {mode:#x} is {got:?}, the system needs {want:?}"));
             }
         }
+        let mut rhs = DMatrix::zeros(n, n + m);
+        rhs.columns_mut(0, n).copy_from(&dynamics.a);
+        rhs.columns_mut(n, m).copy_from(&dynamics.g);
         if k == 0 {
             let empty = DMatrix::zeros(0, 0);
             return Ok(ModeData {
                 dynamics,
                 f: empty.clone(),
                 h: empty.clone(),
+                sides: SparseRows::new(&empty),
                 hd: empty.clone(),
+                rhs,
+                hf: empty.clone(),
                 hf2: empty.clone(),
+                hf23: empty.clone(),
+                hf4: empty.clone(),
                 hf2_abs: empty.clone(),
                 f_abs: empty,
                 f_norm: 0.0,
@@ -318,12 +503,18 @@ impl ModeData {
         let hf = &h * &f;
         let hf2 = &hf * &f;
         let hf2_abs = hf2.abs();
+        let hf3 = &hf2 * &f;
+        let hf4 = &hf3 * &f;
+        let mut hf23 = DMatrix::zeros(2 * k, n + m);
+        hf23.rows_mut(0, k).copy_from(&hf2);
+        hf23.rows_mut(k, k).copy_from(&hf3);
         let mut hd = DMatrix::zeros(2 * k, n + m);
         hd.rows_mut(0, k).copy_from(&h);
         hd.rows_mut(k, k).copy_from(&hf);
         let f_abs = f.abs();
         let f_norm = f_abs.row_iter().map(|row| row.sum()).fold(0.0, f64::max);
-        Ok(ModeData { dynamics, f, h, hd, hf2, hf2_abs, f_abs, f_norm })
+        let sides = SparseRows::new(&hd);
+        Ok(ModeData { dynamics, f, h, hd, sides, rhs, hf, hf2, hf23, hf4, hf2_abs, f_abs, f_norm })
     }
 
     /// M_j over [0, s] from |z(0)| by the series of e^{|F| s}, with its tail bounded in norm.
@@ -350,6 +541,31 @@ impl ModeData {
         &curvature.rows * z.abs()
     }
 
+    /// `bound` lowered to the Taylor bound of p'' from both ends of an interval of length `width`
+    /// (module docs, "Stiff modes"): |p''(s)| <= max over the ends of |p''| + |p'''| width/2, plus
+    /// K_4 |z(a)| width^2/8 (and the rounding of the exact p'', p''', relative to `bound` = K |z(a)|).
+    fn taylor(
+        &self,
+        curvature: &CurvatureBound,
+        bound: &mut DVector<f64>,
+        a: &DVector<f64>,
+        b: &DVector<f64>,
+        width: f64,
+    ) {
+        let k = bound.len();
+        let (ends_a, ends_b) = (&self.hf23 * a, &self.hf23 * b);
+        let remainder = &curvature.rows4 * a.abs();
+        for j in 0..k {
+            let end = |e: &DVector<f64>| e[j].abs() + e[k + j].abs() * 0.5 * width;
+            let taylor = end(&ends_a).max(end(&ends_b)) + remainder[j] * 0.125 * width * width;
+            let taylor = taylor * (1.0 + BOUND_MARGIN) + PRODUCT_ROUNDING * bound[j];
+            // a NaN (an overflowing product) keeps the other bound
+            if taylor < bound[j] {
+                bound[j] = taylor;
+            }
+        }
+    }
+
     /// The smaller of `bound` and the direct series bound over `width`, where that applies.
     fn tighter(&self, bound: &DVector<f64>, z: &DVector<f64>, width: f64) -> Option<DVector<f64>> {
         if self.f_norm * width > SERIES_REACH {
@@ -361,7 +577,7 @@ impl ModeData {
     }
 
     /// x at s (either sign) from z: chained series when that is cheaper, else an exponential.
-    fn flow(&self, z: &DVector<f64>, s: f64) -> DVector<f64> {
+    fn flow(&self, z: &DVector<f64>, s: f64) -> Result<DVector<f64>, String> {
         let n = self.dynamics.a.nrows();
         let reach = self.f_norm * s.abs();
         if reach <= SERIES_REACH * CHAINED_SERIES {
@@ -370,16 +586,40 @@ impl ModeData {
             for _ in 0..pieces as usize {
                 z = series_advance(&self.f, &z, s / pieces);
             }
-            z.rows(0, n).into_owned()
+            Ok(z.rows(0, n).into_owned())
         } else {
             let d = &self.dynamics;
-            exosystem_transition(&d.a, &d.g, &d.s, s) * z
+            Ok(try_exosystem_transition(&d.a, &d.g, &d.s, s)? * z)
         }
+    }
+
+    /// [g; g'] at z.
+    fn sides_at(&self, z: &[f64]) -> DVector<f64> {
+        let mut sides = DVector::zeros(self.sides.rows());
+        self.sides.apply(z, sides.as_mut_slice());
+        sides
     }
 }
 
+/// K = max_i |r e^{F s_i}| e^{|F| d} over the pieces [s_i, s_i + d] of [0, tau], ||F|| d <= 1/2
+/// where at most [`MAX_BOUND_PIECES`] pieces allow (module docs), for the rows r = `hf2` = h F^2:
+/// |h F^2 e^{F s} z| <= K |z| for 0 <= s <= tau.
+fn piecewise_bound(f: &DMatrix<f64>, hf2: &DMatrix<f64>, f_norm: f64, tau: f64) -> Result<DMatrix<f64>, String> {
+    let pieces = (2.0 * f_norm * tau).ceil().clamp(1.0, MAX_BOUND_PIECES);
+    let piece = tau / pieces;
+    let too_long = |why: String| format!("an interval of {tau:e} s is too long for the system's time scales: {why}");
+    let advance = expm(&(f * piece)).map_err(too_long)?;
+    let mut row = hf2.clone();
+    let mut largest = row.abs();
+    for _ in 1..pieces as usize {
+        row = &row * &advance;
+        largest.zip_apply(&row, |m, r| *m = m.max(r.abs()));
+    }
+    Ok((largest * expm(&(f.abs() * piece)).map_err(too_long)?) * (1.0 + BOUND_MARGIN))
+}
+
 /// Indicator values g = H [x; w] (one per surface) in `phase`.
-pub fn indicators<S: PiecewiseAffine + ?Sized>(system: &S, phase: u64, x: &[f64], w: &DVector<f64>) -> DVector<f64> {
+pub fn indicators<S: PiecewiseAffine + ?Sized>(system: &S, phase: u64, x: &[f64], w: &[f64]) -> DVector<f64> {
     system.indicator_rows(phase) * stack(x, w)
 }
 
@@ -388,7 +628,7 @@ pub fn mode_at<S: PiecewiseAffine + ?Sized>(
     system: &S,
     phase: u64,
     x: &[f64],
-    w: &DVector<f64>,
+    w: &[f64],
     previous: Mode,
 ) -> Result<Mode, String> {
     match system.surface_count() {
@@ -402,16 +642,16 @@ pub fn mode_at<S: PiecewiseAffine + ?Sized>(
     Ok(mode_from(&data, &stack(x, w), previous))
 }
 
-fn stack(x: &[f64], w: &DVector<f64>) -> DVector<f64> {
+fn stack(x: &[f64], w: &[f64]) -> DVector<f64> {
     DVector::from_iterator(x.len() + w.len(), x.iter().copied().chain(w.iter().copied()))
 }
 
 fn mode_from(data: &ModeData, z: &DVector<f64>, previous: Mode) -> Mode {
-    mode_of_sides(&(&data.hd * z), previous)
+    mode_of_sides(data.sides_at(z.as_slice()).as_slice(), previous)
 }
 
 /// The mode from [g; g'] (the product with [h; h F]).
-fn mode_of_sides(sides: &DVector<f64>, previous: Mode) -> Mode {
+fn mode_of_sides(sides: &[f64], previous: Mode) -> Mode {
     let k = sides.len() / 2;
     (0..k).fold(0, |mode, j| mode | (u64::from(positive(sides[j], sides[k + j], bit(previous, j))) << j))
 }
@@ -427,7 +667,13 @@ fn record(events: &mut Vec<Event>, time: f64, old: Mode, new: Mode, count: usize
 impl PwaStepper {
     pub fn new(settings: PwaSettings) -> Result<PwaStepper, String> {
         settings.validate()?;
-        Ok(PwaStepper { settings, modes: Cache::new(16), transitions: Cache::new(256), bounds: Cache::new(16) })
+        Ok(PwaStepper {
+            settings,
+            modes: Cache::new(16),
+            transitions: Cache::new(256),
+            bounds: Cache::new(16),
+            work: Workspace::default(),
+        })
     }
 
     pub fn settings(&self) -> &PwaSettings {
@@ -439,6 +685,30 @@ impl PwaStepper {
         self.modes.clear();
         self.transitions.clear();
         self.bounds.clear();
+    }
+
+    /// `out = [A | G] [x; w]` = dx/dt of (mode, phase) at z = [x; w] if the stepper has met that
+    /// mode (its dynamics are cached); false, `out` untouched, if it has not.
+    pub fn cached_rate(&self, mode: Mode, phase: u64, z: &[f64], out: &mut [f64]) -> bool {
+        let Some(data) = self.modes.peek((mode, phase)) else { return false };
+        let n = data.rhs.nrows();
+        if z.len() != data.rhs.ncols() || out.len() != n {
+            return false;
+        }
+        let (x, w) = z.split_at(n);
+        apply_columns(data.rhs.as_slice(), x, w, out);
+        true
+    }
+
+    /// [g; g'] (indicators, then their derivatives) of (mode, phase) at z = [x; w] if the stepper
+    /// has met that mode; false, `out` untouched, if it has not.
+    pub fn cached_sides(&self, mode: Mode, phase: u64, z: &[f64], out: &mut [f64]) -> bool {
+        let Some(data) = self.modes.peek((mode, phase)) else { return false };
+        if z.len() != data.sides.columns || out.len() != data.sides.rows() {
+            return false;
+        }
+        data.sides.apply(z, out);
+        true
     }
 
     fn mode_data<S: PiecewiseAffine + ?Sized>(
@@ -455,40 +725,35 @@ impl PwaStepper {
         Ok(data)
     }
 
-    fn transition(&mut self, data: &ModeData, mode: Mode, phase: u64, tau: f64) -> Arc<Transition> {
+    /// The exact step over `tau` in (mode, phase), refused with the reason where `tau` is beyond
+    /// what the matrix exponential can compute (`crate::lti::expm`).
+    fn transition(&mut self, data: &ModeData, mode: Mode, phase: u64, tau: f64) -> Result<Arc<Transition>, String> {
         let key = (mode, phase, tau.to_bits());
         if let Some(transition) = self.transitions.get(key) {
-            return transition;
+            return Ok(transition);
         }
         let d = &data.dynamics;
-        let top = exosystem_transition(&d.a, &d.g, &d.s, tau);
+        let top = try_exosystem_transition(&d.a, &d.g, &d.s, tau)?;
         let transition = Arc::new(Transition { top });
         self.transitions.insert(key, transition.clone());
-        transition
+        Ok(transition)
     }
 
     /// The curvature bound K of (mode, phase) over lengths up to `tau` (module docs): the cached
     /// one if it covers `tau`, else a new one.
-    fn curvature(&mut self, data: &ModeData, mode: Mode, phase: u64, tau: f64) -> Arc<CurvatureBound> {
+    fn curvature(&mut self, data: &ModeData, mode: Mode, phase: u64, tau: f64) -> Result<Arc<CurvatureBound>, String> {
         if let Some(bound) = self.bounds.get((mode, phase)) {
             if tau <= bound.tau {
-                return bound;
+                return Ok(bound);
             }
         }
-        let pieces = (2.0 * data.f_norm * tau).ceil().clamp(1.0, MAX_BOUND_PIECES);
-        let piece = tau / pieces;
-        let advance = (&data.f * piece).exp();
-        let mut row = data.hf2.clone();
-        let mut largest = row.abs();
-        for _ in 1..pieces as usize {
-            row = &row * &advance;
-            largest.zip_apply(&row, |m, r| *m = m.max(r.abs()));
-        }
-        let rows = (largest * (&data.f_abs * piece).exp()) * (1.0 + BOUND_MARGIN);
-        let bound = Arc::new(CurvatureBound { tau, rows });
+        let rows = piecewise_bound(&data.f, &data.hf2, data.f_norm, tau)?;
+        let rows4 = piecewise_bound(&data.f, &data.hf4, data.f_norm, tau)?;
+        let rows1 = piecewise_bound(&data.f, &data.hf, data.f_norm, tau)?;
+        let bound = Arc::new(CurvatureBound { tau, rows, rows4, rows1 });
         self.bounds.retain_key((mode, phase));
         self.bounds.insert((mode, phase), bound.clone());
-        bound
+        Ok(bound)
     }
 
     /// Advances x (and the mode) exactly from `time` to `time + step`, splitting at the
@@ -517,20 +782,22 @@ impl PwaStepper {
             return Err(format!("a step from t = {time} s of {step} s: both must be finite and the step > 0"));
         }
         let first_event = events.len();
-        let result = self.advance(system, exo, time, step, x, *mode, events);
+        let mut work = std::mem::take(&mut self.work);
+        work.size(n, system.exo_count(), count);
+        work.x.copy_from_slice(x);
+        let result = self.advance(system, exo, time, step, &mut work, *mode, events);
         match result {
-            Ok((xv, new_mode)) => {
-                x.copy_from_slice(xv.as_slice());
+            Ok(new_mode) => {
+                x.copy_from_slice(&work.x);
                 *mode = new_mode;
-                Ok(())
             }
-            Err(message) => {
-                events.truncate(first_event);
-                Err(message)
-            }
+            Err(_) => events.truncate(first_event),
         }
+        self.work = work;
+        result.map(|_| ())
     }
 
+    /// The step of [`PwaStepper::step`] on `work.x`.
     #[allow(clippy::too_many_arguments)]
     fn advance<S: PiecewiseAffine + ?Sized, E: Exosystem + ?Sized>(
         &mut self,
@@ -538,61 +805,94 @@ impl PwaStepper {
         exo: &E,
         time: f64,
         step: f64,
-        x: &[f64],
+        work: &mut Workspace,
         mut mode: Mode,
         events: &mut Vec<Event>,
-    ) -> Result<(DVector<f64>, Mode), String> {
-        let (n, count) = (system.state_count(), system.surface_count());
+    ) -> Result<Mode, String> {
+        let (n, m, count) = (system.state_count(), system.exo_count(), system.surface_count());
         let end = time + step;
-        let mut cuts = vec![time];
-        cuts.extend(exo.breakpoints(time, end));
-        cuts.push(end);
-        let mut xv = DVector::from_column_slice(x);
+        work.cuts.clear();
+        work.cuts.push(time);
+        exo.breakpoints(time, end, &mut work.cuts);
+        work.cuts.push(end);
+        let single = work.cuts.len() == 2;
         let mut switches = 0;
-        for pair in cuts.windows(2) {
-            let (from, to) = (pair[0], pair[1]);
+        for segment in 1..work.cuts.len() {
+            let (from, to) = (work.cuts[segment - 1], work.cuts[segment]);
             let phase = exo.phase(from, to);
             let mut start = from;
-            let mut w = exo.value(start);
-            if w.len() != system.exo_count() {
-                return Err(format!("the exosystem gives {} values, the system needs {}", w.len(), system.exo_count()));
-            }
-            let mut start_sides = None;
+            work.za[..n].copy_from_slice(&work.x);
+            exo.value(start, &mut work.za[n..]);
+            // [g; g'] at the start known in the current mode; g alone (the same in every mode)
+            let (mut start_sides, mut start_g) = (false, false);
             if count > 0 {
                 // the inputs may have jumped at the communication point: the mode follows the signs
+                // (g' is needed only on a surface)
                 let data = self.mode_data(system, mode, phase)?;
-                let sides = &data.hd * stack(xv.as_slice(), &w);
-                let new = mode_of_sides(&sides, mode);
-                record(events, start, mode, new, count);
-                if new == mode {
-                    start_sides = Some(sides);
+                data.sides.apply(&work.za, &mut work.sides_a[..count]);
+                let touching = work.sides_a[..count].contains(&0.0);
+                if touching {
+                    data.sides.apply(&work.za, &mut work.sides_a);
                 }
+                let new = mode_of_sides(&work.sides_a, mode);
+                record(events, start, mode, new, count);
+                start_sides = touching && new == mode;
+                start_g = true;
                 mode = new;
             }
             loop {
                 let data = self.mode_data(system, mode, phase)?;
                 // An unsplit step has exactly the step's length ((t + h) - t need not be h), as
                 // in the linear plant's stepping, so a fixed step hits the cache and both agree.
-                let tau = if cuts.len() == 2 && start == time { step } else { to - start };
-                let cached = self.transitions.get((mode, phase, tau.to_bits())).is_some();
-                let x_end = if count == 0 || tau == step || cached {
-                    let transition = self.transition(&data, mode, phase, tau);
-                    apply_transition(&transition.top, &xv, &w)
+                let tau = if single && start == time { step } else { to - start };
+                let cached = self.transitions.find((mode, phase, tau.to_bits())).is_some();
+                if count == 0 || tau == step || cached {
+                    let transition = self.transition(&data, mode, phase, tau)?;
+                    let (x, w) = work.za.split_at(n);
+                    crate::lti::apply_transition_into(&transition.top, x, w, &mut work.zb[..n]);
                 } else {
                     // a restart or a split segment: a length of its own, not worth an exponential
-                    self.compose(&data, mode, phase, exo, start, to, step, &xv)
-                };
+                    let x_start = DVector::from_column_slice(&work.za[..n]);
+                    let x_end = self.compose(&data, mode, phase, exo, start, to, step, &x_start)?;
+                    work.zb[..n].copy_from_slice(x_end.as_slice());
+                }
                 if count == 0 {
-                    xv = x_end;
+                    work.x.copy_from_slice(&work.zb[..n]);
                     break;
                 }
-                let a = Point { time: start, z: stack(xv.as_slice(), &w) };
-                let b = Point { time: to, z: stack(x_end.as_slice(), &exo.value(to)) };
                 // over the whole step, so that later steps and restarts in this mode reuse it
-                let curvature = self.curvature(&data, mode, phase, tau.max(step));
-                match self.first_switch(&data, &curvature, mode, phase, step, exo, a, b, start_sides.take())? {
+                let curvature = self.curvature(&data, mode, phase, tau.max(step))?;
+                if !start_g {
+                    data.sides.apply(&work.za, &mut work.sides_a[..count]);
+                }
+                for (a, z) in work.z_abs.iter_mut().zip(&work.za) {
+                    *a = z.abs();
+                }
+                let (x_abs, w_abs) = work.z_abs.split_at(n);
+                // the cheapest sufficient test first: no surface near enough to be reached at the
+                // largest rate the step allows, |p(s) - p(a)| <= s K_1 |z(a)|
+                apply_columns(curvature.rows1.as_slice(), x_abs, w_abs, &mut work.bound);
+                if far_from_every_surface(mode, &work.sides_a[..count], &work.bound, tau) {
+                    work.x.copy_from_slice(&work.zb[..n]);
+                    break;
+                }
+                exo.value(to, &mut work.zb[n..]);
+                if !start_sides {
+                    data.sides.apply(&work.za, &mut work.sides_a);
+                }
+                data.sides.apply(&work.zb, &mut work.sides_b);
+                apply_columns(curvature.rows.as_slice(), x_abs, w_abs, &mut work.bound);
+                // then the curvature bound from both ends
+                if certified_free(mode, &work.sides_a, &work.sides_b, &work.bound, tau) {
+                    work.x.copy_from_slice(&work.zb[..n]);
+                    break;
+                }
+                let a = Point { time: start, z: DVector::from_column_slice(&work.za) };
+                let b = Point { time: to, z: DVector::from_column_slice(&work.zb) };
+                let a_sides = DVector::from_column_slice(&work.sides_a);
+                match self.first_switch(&data, &curvature, mode, phase, step, exo, a, b, Some(a_sides))? {
                     None => {
-                        xv = x_end;
+                        work.x.copy_from_slice(&work.zb[..n]);
                         break;
                     }
                     Some(point) => {
@@ -604,16 +904,18 @@ impl PwaStepper {
                         }
                         mode = new;
                         start = point.time;
-                        xv = point.z.rows(0, n).into_owned();
-                        w = exo.value(start);
+                        work.za.copy_from_slice(point.z.as_slice());
+                        exo.value(start, &mut work.za[n..]);
+                        (start_sides, start_g) = (false, false);
                     }
                 }
             }
+            debug_assert_eq!(work.za.len(), n + m);
         }
-        if xv.iter().any(|v| !v.is_finite()) {
+        if !all_finite(&work.x) {
             return Err("the state became non-finite".into());
         }
-        Ok((xv, mode))
+        Ok(mode)
     }
 
     /// x at `to` from x at `start` (to - start <= step) by the cached transitions of the halves
@@ -630,8 +932,8 @@ impl PwaStepper {
         to: f64,
         step: f64,
         x: &DVector<f64>,
-    ) -> DVector<f64> {
-        let n = x.len();
+    ) -> Result<DVector<f64>, String> {
+        let (n, m) = (x.len(), data.dynamics.s.nrows());
         let mut x = x.clone();
         let mut t = start;
         let mut piece = step;
@@ -641,17 +943,17 @@ impl PwaStepper {
                 break;
             }
             if to - t >= piece {
-                let transition = self.transition(data, mode, phase, piece);
-                x = apply_transition(&transition.top, &x, &exo.value(t));
+                let transition = self.transition(data, mode, phase, piece)?;
+                x = apply_transition(&transition.top, &x, &value_of(exo, t, m));
                 t += piece;
             }
         }
         let rest = to - t;
         if rest != 0.0 {
-            x = data.flow(&stack(x.as_slice(), &exo.value(t)), rest);
+            x = data.flow(&stack(x.as_slice(), value_of(exo, t, m).as_slice()), rest)?;
         }
         debug_assert_eq!(x.len(), n);
-        x
+        Ok(x)
     }
 
     fn chatter_message<S: PiecewiseAffine + ?Sized>(&self, system: &S, from: f64, to: f64, events: &[Event]) -> String {
@@ -708,8 +1010,9 @@ impl PwaStepper {
                 ));
             }
             let mut bound = data.bound_over(curvature, &a.z);
-            let sa = a_sides.take().unwrap_or_else(|| &data.hd * &a.z);
-            let sb = &data.hd * &b.z;
+            data.taylor(curvature, &mut bound, &a.z, &b.z, width);
+            let sa = a_sides.take().unwrap_or_else(|| data.sides_at(a.z.as_slice()));
+            let sb = data.sides_at(b.z.as_slice());
             let (ga, da) = (sa.rows(0, k), sa.rows(k, k));
             let (gb, db) = (sb.rows(0, k), sb.rows(k, k));
             let mut active = 0;
@@ -757,7 +1060,7 @@ impl PwaStepper {
             if let (1, Some(j)) = (active, changed) {
                 let (d0, d1) = (da[j], db[j]);
                 if d0 * d1 > 0.0 && d0.abs() + d1.abs() > bound[j] * width {
-                    let point = self.refine(data, mode, phase, step, exo, j, bit(mode, j), &a, &b, width);
+                    let point = self.refine(data, mode, phase, step, exo, j, bit(mode, j), &a, &b, width)?;
                     return Ok(Some(point));
                 }
             }
@@ -766,10 +1069,11 @@ impl PwaStepper {
             let x_mid = if data.f_norm * half <= SERIES_REACH {
                 series_advance(&data.f, &a.z, half).rows(0, n).into_owned()
             } else {
-                let transition = self.transition(data, mode, phase, half);
+                let transition = self.transition(data, mode, phase, half)?;
                 &transition.top * &a.z
             };
-            let mid = Point { time: mid_time, z: stack(x_mid.as_slice(), &exo.value(mid_time)) };
+            let m = data.dynamics.s.nrows();
+            let mid = Point { time: mid_time, z: stack(x_mid.as_slice(), value_of(exo, mid_time, m).as_slice()) };
             pending.push((mid.clone(), b, half));
             pending.push((a, mid, half));
         }
@@ -791,7 +1095,7 @@ impl PwaStepper {
         a: &Point,
         b: &Point,
         width: f64,
-    ) -> Point {
+    ) -> Result<Point, String> {
         let tol = self.settings.time_tolerance;
         let sigma = if on { 1.0 } else { -1.0 };
         let h = data.hd.row(j);
@@ -816,13 +1120,14 @@ impl PwaStepper {
             // the step from its lower end
             let (base, ds) = if s - lo <= hi - s { (&z_lo, s - lo) } else { (&z_hi, s - hi) };
             let x = if data.f_norm * ds.abs() <= SERIES_REACH * CHAINED_SERIES {
-                data.flow(base, ds)
+                data.flow(base, ds)?
             } else {
                 let n = data.dynamics.a.nrows();
                 let x_lo = z_lo.rows(0, n).into_owned();
-                self.compose(data, mode, phase, exo, a.time + lo, a.time + s, step, &x_lo)
+                self.compose(data, mode, phase, exo, a.time + lo, a.time + s, step, &x_lo)?
             };
-            let z = stack(x.as_slice(), &exo.value(a.time + s));
+            let m = data.dynamics.s.nrows();
+            let z = stack(x.as_slice(), value_of(exo, a.time + s, m).as_slice());
             let g = h.dot(&z.transpose());
             let d = hf.dot(&z.transpose());
             let crossed = positive(g, d, on) != on;
@@ -845,7 +1150,7 @@ impl PwaStepper {
             step_before = next - s;
             s = next;
         }
-        Point { time: a.time + hi, z: z_hi }
+        Ok(Point { time: a.time + hi, z: z_hi })
     }
 }
 
@@ -888,15 +1193,13 @@ mod tests {
     struct Constant;
 
     impl Exosystem for Constant {
-        fn value(&self, _time: f64) -> DVector<f64> {
-            DVector::from_element(1, 1.0)
+        fn value(&self, _time: f64, out: &mut [f64]) {
+            out.fill(1.0);
         }
         fn phase(&self, _from: f64, _to: f64) -> u64 {
             0
         }
-        fn breakpoints(&self, _from: f64, _to: f64) -> Vec<f64> {
-            Vec::new()
-        }
+        fn breakpoints(&self, _from: f64, _to: f64, _out: &mut Vec<f64>) {}
     }
 
     fn run(
@@ -908,7 +1211,7 @@ mod tests {
         step: f64,
     ) -> Result<Vec<Event>, String> {
         let mut stepper = PwaStepper::new(settings)?;
-        let mut mode = mode_at(system, 0, x, &Constant.value(from), 0)?;
+        let mut mode = mode_at(system, 0, x, &[1.0], 0)?;
         let mut events = Vec::new();
         let mut t = from;
         while t < to - 1e-12 {
@@ -1002,7 +1305,7 @@ mod tests {
             s: DMatrix::zeros(1, 1),
             h: DMatrix::from_row_slice(1, 2, &[1.0, 0.0]),
         };
-        let w = Constant.value(0.0);
+        let w = [1.0];
         // on the surface, moving up (mode 1 dynamics: x' = 1): set; moving down: clear
         assert_eq!(mode_at(&system, 0, &[0.0], &w, 1).unwrap(), 1);
         assert_eq!(mode_at(&system, 0, &[0.0], &w, 0).unwrap(), 0);

@@ -8,6 +8,8 @@
 //! has a non-empty box and that no table is wider than the page, and writes the outcome into the
 //! element `#render-check` (tests/python/test_report.py reads it from chromium's DOM).
 
+use super::paper;
+use super::plots::{decimate, tick_text};
 use super::report::{self, si, Row};
 use super::roads::{self, RoadOutcome};
 use super::vehicle::Vehicle;
@@ -58,38 +60,19 @@ struct Plot {
     series: Vec<Series>,
 }
 
-/// The min and max of each of [`BUCKETS`] equal spans of x, in x order.
-fn envelope(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
-    if points.len() <= 2 * BUCKETS {
-        return points.to_vec();
-    }
-    let (x0, x1) = (points[0].0, points[points.len() - 1].0);
-    let width = (x1 - x0) / BUCKETS as f64;
-    let mut out = Vec::with_capacity(2 * BUCKETS + 2);
-    let mut bucket: Vec<(f64, f64)> = Vec::new();
-    let mut index = 0;
-    let flush = |bucket: &mut Vec<(f64, f64)>, out: &mut Vec<(f64, f64)>| {
-        let min = bucket.iter().copied().min_by(|a, b| a.1.total_cmp(&b.1));
-        let max = bucket.iter().copied().max_by(|a, b| a.1.total_cmp(&b.1));
-        if let (Some(a), Some(b)) = (min, max) {
-            if a.0 <= b.0 {
-                out.extend([a, b]);
-            } else {
-                out.extend([b, a]);
-            }
+impl Plot {
+    /// A plot over time (linear axes) of the quantity `y_label` in `y_unit`.
+    fn over_time(title: String, y_label: &str, y_unit: &str, series: Vec<Series>) -> Plot {
+        Plot {
+            title,
+            x_label: "time (s)".into(),
+            y_label: y_label.into(),
+            y_unit: y_unit.into(),
+            log_x: false,
+            log_y: false,
+            series,
         }
-        bucket.clear();
-    };
-    for &p in points {
-        let k = (((p.0 - x0) / width) as usize).min(BUCKETS - 1);
-        if k != index {
-            flush(&mut bucket, &mut out);
-            index = k;
-        }
-        bucket.push(p);
     }
-    flush(&mut bucket, &mut out);
-    out
 }
 
 /// Linear ticks at 1, 2 or 5 x 10^k covering [lo, hi].
@@ -114,16 +97,6 @@ fn prefix(peak: f64) -> (f64, &'static str) {
         }
     }
     (1e-12, "p")
-}
-
-fn tick_text(v: f64) -> String {
-    let text = format!("{:.6}", v);
-    let text = text.trim_end_matches('0').trim_end_matches('.');
-    if text == "-0" {
-        "0".into()
-    } else {
-        text.into()
-    }
 }
 
 fn svg(plot: &Plot) -> String {
@@ -204,7 +177,7 @@ fn svg(plot: &Plot) -> String {
             "<line x1=\"{x:.1}\" y1=\"{TOP}\" x2=\"{x:.1}\" y2=\"{}\" stroke=\"#ddd\"/><text x=\"{x:.1}\" y=\"{}\" text-anchor=\"middle\">{}</text>",
             TOP + HEIGHT,
             TOP + HEIGHT + 18.0,
-            tick_text(v)
+            tick_text(v, 6)
         );
     }
     // y ticks and the unit
@@ -230,7 +203,7 @@ fn svg(plot: &Plot) -> String {
                 LEFT + WIDTH,
                 LEFT - 6.0,
                 y + 4.0,
-                tick_text(v)
+                tick_text(v, 6)
             );
         }
         format!("{p}{}", plot.y_unit)
@@ -252,7 +225,7 @@ fn svg(plot: &Plot) -> String {
     for (i, s) in plot.series.iter().enumerate() {
         let mut path = String::new();
         let mut pen = false;
-        for &(x, y) in &envelope(&s.points) {
+        for &(x, y) in &decimate(&s.points, BUCKETS) {
             // Below a log axis of 12 decades: left out, not drawn at the edge.
             if !(finite(x, plot.log_x) && finite(y, plot.log_y) && inside(y)) {
                 pen = false;
@@ -332,6 +305,36 @@ fn table(out: &mut String, header: &[&str], rows: &[Result<Vec<String>, String>]
     out.push_str("</tbody></table></div>");
 }
 
+/// The columns of the paper's claims in the bump table.
+const PAPER_HEADER: [&str; 4] = [
+    "the paper: peak |x_b|",
+    "the paper: Table IV RMS x_b / phi (units assumed)",
+    "ours / the paper",
+    "the paper: order, effort",
+];
+
+/// The paper's claims for one row ([`paper::CLAIMS`]) and our figures over its numbers.
+fn paper_cells(row: &Row) -> [String; 4] {
+    let Some(claim) = paper::claim(&row.name) else {
+        return ["not in the paper (a baseline of this project)".into(), String::new(), String::new(), String::new()];
+    };
+    let s = &row.summary;
+    let mut ratios = Vec::new();
+    if let Some(peak) = claim.peak_x_b {
+        ratios.push(format!("peak x_b {:.4}", s.peak_x_b / peak));
+    }
+    if let Some((x_b, phi)) = claim.rms {
+        ratios.push(format!("RMS x_b {:.3e}", s.rms_x_b / x_b));
+        ratios.push(format!("RMS phi {:.3e}", s.rms_phi / phi));
+    }
+    [
+        claim.displacement.to_string(),
+        claim.rms.map_or(String::new(), |(x_b, phi)| format!("{x_b:e} m / {phi:e} rad")),
+        ratios.join(" / "),
+        claim.effort.to_string(),
+    ]
+}
+
 fn figure(out: &mut String, plot: &Plot, caption: &str) {
     let _ = write!(out, "<figure>{}<figcaption>{}</figcaption></figure>", svg(plot), escape(caption));
 }
@@ -366,19 +369,26 @@ e.textContent=bad.length?'render check failed: '+bad.join(', '):'render check pa
 
 /// The frequency responses of every loop that has a linear model (name, responses at
 /// [`frequencies`]), and one line for each that has none.
-pub fn responses(options: &Options, jobs: &[Option<String>]) -> (Vec<(String, Vec<RideResponse>)>, Vec<String>) {
+pub type Responses = (Vec<(String, Vec<RideResponse>)>, Vec<String>);
+
+/// The frequency response of the loop of `job` (None: the open loop) at [`frequencies`].
+pub fn response(options: &Options, job: Option<&str>) -> Result<Vec<RideResponse>, String> {
     let p = HalfCarParameters::default();
     let delay = wheelbase_delay(&p, roads::speed(options));
-    let frequencies = frequencies();
+    let model = match job {
+        None => RideModel::open_loop(&p),
+        Some(id) => halfcar_fmu::linearize::controller_of(id).and_then(|c| RideModel::closed_loop(&p, &c)),
+    };
+    model.and_then(|m| m.sweep(&frequencies(), delay))
+}
+
+/// [`Responses`] from the result of [`response`] for every job.
+pub fn responses(jobs: &[Option<String>], results: Vec<Result<Vec<RideResponse>, String>>) -> Responses {
     let mut notes = Vec::new();
     let mut responses = Vec::new();
-    for job in jobs {
+    for (job, result) in jobs.iter().zip(results) {
         let name = job.as_deref().unwrap_or("open loop");
-        let model = match job {
-            None => RideModel::open_loop(&p),
-            Some(id) => halfcar_fmu::linearize::controller_of(id).and_then(|c| RideModel::closed_loop(&p, &c)),
-        };
-        match model.and_then(|m| m.sweep(&frequencies, delay)) {
+        match result {
             Ok(r) => responses.push((name.to_string(), r)),
             Err(e) => notes.push(format!("{name}: {e}")),
         }
@@ -393,8 +403,7 @@ pub fn frequencies() -> Vec<f64> {
 
 /// `transmissibility.json`: `{"speed", "delay", "frequencies": [Hz], "runs": {name: {output: [|H|]}},
 /// "none": [why a loop has none]}`, every [`RideOutput`] by its name.
-pub fn write_responses(options: &Options, jobs: &[Option<String>], folder: &Path) -> Result<(), String> {
-    let (responses, notes) = responses(options, jobs);
+pub fn write_responses(options: &Options, (responses, notes): &Responses, folder: &Path) -> Result<(), String> {
     let list = |values: &mut dyn Iterator<Item = f64>| -> String {
         values.map(|v| if v.is_finite() { format!("{v:?}") } else { "null".into() }).collect::<Vec<_>>().join(", ")
     };
@@ -425,11 +434,10 @@ pub fn write_responses(options: &Options, jobs: &[Option<String>], folder: &Path
 }
 
 /// The transmissibility of every loop that has a linear model, per quantity.
-fn transmissibility(out: &mut String, options: &Options, jobs: &[Option<String>]) {
+fn transmissibility(out: &mut String, options: &Options, (responses, notes): &Responses) {
     let p = HalfCarParameters::default();
     let speed = roads::speed(options);
     let delay = wheelbase_delay(&p, speed);
-    let (responses, notes) = responses(options, jobs);
     let quantities = [
         (RideOutput::BodyAcceleration, "|a_b / road|", "(m/s²)/m", "body heave acceleration at the centre of mass"),
         (RideOutput::BodyHeave, "|x_b / road|", "m/m", "body heave"),
@@ -467,7 +475,7 @@ fn transmissibility(out: &mut String, options: &Options, jobs: &[Option<String>]
         );
     }
     for note in notes {
-        let _ = write!(out, "<p class=\"note\">No frequency response for {}</p>", escape(&note));
+        let _ = write!(out, "<p class=\"note\">No frequency response for {}</p>", escape(note));
     }
 }
 
@@ -480,6 +488,7 @@ pub fn write(
     rows: &[Row],
     outcomes: &[Outcome],
     road_outcomes: &[RoadOutcome],
+    responses: &Responses,
 ) -> Result<(), String> {
     let mut out = String::new();
     let _ = write!(
@@ -507,13 +516,21 @@ pub fn write(
 
     out.push_str("<h2 id=\"bump\">The paper's bump</h2>");
     let titles = [
-        "Like the paper's Tables III/IV (power: peak of |u1 s_f'| + |u2 s_r'|; RMS over the whole run)",
+        "Like the paper's Tables III/IV (power: peak of |u1 s_f'| + |u2 s_r'|; RMS over the whole run), the paper's own claims beside ours (docs/REPRODUCTION.md)",
         "The physics beside it (tyre extension beyond its static compression: LIFT-OFF; end: max over the last second)",
     ];
-    for ((header, cells), title) in report::tables(rows).iter().zip(titles) {
+    for (k, ((header, cells), title)) in report::tables(rows).into_iter().zip(titles).enumerate() {
         let _ = write!(out, "<h3>{}</h3>", escape(title));
-        let rows: Vec<Result<Vec<String>, String>> = cells.iter().cloned().map(Ok).collect();
-        table(&mut out, header, &rows);
+        let mut header = header;
+        let mut cells = cells;
+        if k == 0 {
+            header.extend(PAPER_HEADER);
+            for (row, cells) in rows.iter().zip(&mut cells) {
+                cells.extend(paper_cells(row));
+            }
+        }
+        let rows: Vec<Result<Vec<String>, String>> = cells.into_iter().map(Ok).collect();
+        table(&mut out, &header, &rows);
     }
     for o in outcomes {
         if let Err(e) = &o.result {
@@ -532,15 +549,7 @@ pub fn write(
                 trace_series(&o.name, &run.trace, column, scale, window)
             })
             .collect();
-        let plot = Plot {
-            title: format!("Bump: {label}(t)"),
-            x_label: "time (s)".into(),
-            y_label: label.into(),
-            y_unit: unit.into(),
-            log_x: false,
-            log_y: false,
-            series,
-        };
+        let plot = Plot::over_time(format!("Bump: {label}(t)"), label, unit, series);
         figure(
             &mut out,
             &plot,
@@ -594,15 +603,8 @@ pub fn write(
                 .iter()
                 .filter_map(|c| trace_series(c, first, c, 1.0, window))
                 .collect();
-            let plot = Plot {
-                title: format!("The {} road under the wheels", road.label()),
-                x_label: "time (s)".into(),
-                y_label: "road height".into(),
-                y_unit: "m".into(),
-                log_x: false,
-                log_y: false,
-                series,
-            };
+            let plot =
+                Plot::over_time(format!("The {} road under the wheels", road.label()), "road height", "m", series);
             figure(
                 &mut out,
                 &plot,
@@ -617,15 +619,7 @@ pub fn write(
         ] {
             let series =
                 runs.iter().filter_map(|(name, trace)| trace_series(name, trace, column, scale, window)).collect();
-            let plot = Plot {
-                title: format!("The {} road: {label}(t)", road.label()),
-                x_label: "time (s)".into(),
-                y_label: label.into(),
-                y_unit: unit.into(),
-                log_x: false,
-                log_y: false,
-                series,
-            };
+            let plot = Plot::over_time(format!("The {} road: {label}(t)", road.label()), label, unit, series);
             figure(
                 &mut out,
                 &plot,
@@ -645,7 +639,7 @@ pub fn write(
             "<p class=\"note\">Of the linear model: the honest vehicle's contact, stops and force limits are not in it.</p>",
         );
     }
-    transmissibility(&mut out, options, jobs);
+    transmissibility(&mut out, options, responses);
     out.push_str("<p id=\"render-check\">render check not run</p>");
     out.push_str(CHECK);
     out.push_str("</body></html>\n");
