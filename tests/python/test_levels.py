@@ -39,8 +39,8 @@ from scipy.integrate import solve_ivp
 
 from fmpy.fmi2 import FMU2Model, fmi2ValueReference
 
-from conftest import CALLBACKS, REFERENCE_DIR, set_params, unique_name
-from cosim import closed_loop, load
+from support.fmi import CALLBACKS, REFERENCE_DIR, set_params, unique_name
+from support.cosim import closed_loop, load
 
 sys.path.insert(0, str(REFERENCE_DIR))
 sys.path.insert(0, str(REFERENCE_DIR / "hinf"))

@@ -64,9 +64,8 @@ def test_closed_loop_in_model_exchange_matches_the_continuous_reference(name):
 # DecentralizedHinf's presets (docs/LEVELS.md) against the SLICOT design of the same weight
 # (tests/reference/hinf/hinf_reference.py). Preset 1 measures 1.1e-4 of peak in x_b and phi, 7e-6 in u1,
 # u2 (the default, in the test above, 1.4e-4 and 4e-5). Preset 2 (loop crossover 1.7e5 rad/s, controller
-# poles up to 1.1e7 rad/s) is not run here: Radau with scipy's finite-difference Jacobian did not get
-# through 4 s of it in 10 minutes. Its closed loop is checked against the same reference in Rust, by
-# the exact matrix exponential (tests/hinf.rs).
+# poles up to 1.1e7 rad/s) needs a constant Jacobian and scaled tolerances to get through the run: it is
+# checked in test_levels.py against the exact closed loop of the same SLICOT design.
 PRESET_REFERENCES = {1: "DecentralizedHinf_preset1"}
 
 

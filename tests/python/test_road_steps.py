@@ -19,8 +19,8 @@ import subprocess
 
 import pytest
 
-from conftest import REPO
-from loops import controllers
+from support.fmi import REPO
+from support.loops import controllers
 
 BINARY = REPO / "target" / "release" / "halfcar"
 FIGURES = ["a_w_centre", "a_w_seat", "rms_a_b", "tyre_load_ratio_front", "tyre_load_ratio_rear", "sws_rms_front",

@@ -33,8 +33,8 @@ from libcosimpy.CosimExecution import CosimExecution
 from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
 from libcosimpy.CosimObserver import CosimObserver
 
-from conftest import REPO
-from loops import BUMP_TIME, PLANT, SIGNALS, T_END, controllers
+from support.fmi import REPO
+from support.loops import BUMP_TIME, PLANT, SIGNALS, T_END, controllers
 
 log_output_level(CosimLogLevel.ERROR)
 
