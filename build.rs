@@ -65,7 +65,7 @@ fn main() {
     let version = env::var("CARGO_PKG_VERSION").unwrap_or_default();
     packaging::write_if_changed(&out_dir.join("model_tables.rs"), rust_tables::generate(&version).as_bytes());
 
-    let release = env::var("PROFILE").map(|p| p == "release").unwrap_or(false);
+    let release = env::var("PROFILE").is_ok_and(|p| p == "release");
     if !release {
         return;
     }

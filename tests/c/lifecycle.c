@@ -6,34 +6,16 @@
  * <inputs>, <outputs>: comma-separated value references ("-" for none); <states>: the number of
  * continuous states. Co-Simulation: instantiate, set up, initialize, set inputs and their
  * derivatives, step, read outputs and output derivatives, take an FMU state, serialize it,
- * de-serialize it, restore both, free them, a few refused calls (their messages are logged),
- * reset, initialize again, step, terminate, free. Model Exchange (when offered): initialize,
+ * de-serialize it, restore both, free one, a few refused calls (their messages are logged),
+ * reset, restore the other, step, terminate, free. Model Exchange (when offered): initialize,
  * event mode, continuous-time mode, states, derivatives, nominals, time, an integrator step, an
  * FMU state, terminate, free.
  *
  * Exit status 0 if every call that must succeed returned fmi2OK and every refused one fmi2Error.
  */
-#include <dlfcn.h>
-#include <stdarg.h>
-#include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
-#include "halfcar_fmi2.h"
-
-static void *lib;
-static int failures;
-
-static void *sym(const char *name) {
-    void *p = dlsym(lib, name);
-    if (!p) {
-        fprintf(stderr, "dlsym(%s): %s\n", name, dlerror());
-        exit(2);
-    }
-    return p;
-}
-
-#define LOAD(name) __typeof__(name) *p_##name = (__typeof__(name) *)sym(#name)
+#include "harness.h"
 
 static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
                    fmi2String message, ...) {
@@ -43,16 +25,6 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
     (void)message;
     (void)status;
 }
-
-static void expect(const char *what, fmi2Status status, fmi2Status wanted) {
-    if (status != wanted) {
-        fprintf(stderr, "%s returned %d, expected %d\n", what, (int)status, (int)wanted);
-        failures++;
-    }
-}
-
-#define OK(call) expect(#call, call, fmi2OK)
-#define REFUSED(call) expect(#call, call, fmi2Error)
 
 static size_t parse_list(const char *text, fmi2ValueReference *out, size_t capacity) {
     size_t n = 0;
@@ -76,11 +48,7 @@ int main(int argc, char **argv) {
     size_t nx = (size_t)atoi(argv[6]);
     int model_exchange = atoi(argv[7]);
     int steps = atoi(argv[8]);
-    lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
-    if (!lib) {
-        fprintf(stderr, "dlopen(%s): %s\n", argv[1], dlerror());
-        return 2;
-    }
+    open_library(argv[1]);
     LOAD(fmi2Instantiate);
     LOAD(fmi2FreeInstance);
     LOAD(fmi2SetupExperiment);
@@ -159,12 +127,11 @@ int main(int argc, char **argv) {
     REFUSED(p_fmi2EnterEventMode(c));
     fmi2ValueReference unknown = 100000;
     REFUSED(p_fmi2GetReal(c, &unknown, 1, y));
-    /* the state outlives a reset and is freed with the instance */
+    /* the state outlives a reset, brings the instance back without a second initialization (an
+       H-infinity synthesis under valgrind is most of the run) and is freed with the instance */
     OK(p_fmi2Reset(c));
-    OK(p_fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
-    OK(p_fmi2EnterInitializationMode(c));
-    OK(p_fmi2ExitInitializationMode(c));
-    OK(p_fmi2DoStep(c, 0.0, h, fmi2True));
+    OK(p_fmi2SetFMUstate(c, state));
+    OK(p_fmi2DoStep(c, t, h, fmi2True));
     OK(p_fmi2Terminate(c));
     p_fmi2FreeInstance(c);
     p_fmi2FreeInstance(c); /* a second free is ignored */
