@@ -79,29 +79,30 @@ fn a_step_of_the_honest_vehicle_longer_than_its_time_scales_is_refused_at_once()
     let info = info("HalfCar");
     let all = ["unilateral_tyres", "travel_limits", "actuator_saturation", "actuator_lag"];
     for options in [&all[..], &all[..1]] {
-        let mut fmu = Fmu::initializing(info, fmi2CoSimulation);
+        let mut fmu = initializing(info, fmi2CoSimulation);
         for name in options {
             let r = vr(info, name);
-            assert_eq!(unsafe { fmi2SetBoolean(fmu.c, &r, 1, &fmi2True) }, fmi2OK, "{name}");
+            assert_eq!(unsafe { fmi2SetBoolean(fmu.component, &r, 1, &fmi2True) }, fmi2OK, "{name}");
         }
-        assert_eq!(unsafe { fmi2ExitInitializationMode(fmu.c) }, fmi2OK, "{:?}", fmu.log);
+        assert_eq!(unsafe { fmi2ExitInitializationMode(fmu.component) }, fmi2OK, "{:?}", fmu.log);
         for step in [1e40, 1e12] {
-            let (status, back) = timed("the honest HalfCar", move || (unsafe { fmi2DoStep(fmu.c, 0.0, step, 1) }, fmu));
+            let (status, back) =
+                timed("the honest HalfCar", move || (unsafe { fmi2DoStep(fmu.component, 0.0, step, 1) }, fmu));
             assert_eq!(status, fmi2Error, "{options:?}, step {step:e}");
-            let message = back.last();
+            let message = back.last_message();
             assert!(message.contains("too long for the system's time scales"), "{options:?}: {message}");
             assert!(!message.contains("non-finite"), "{message}");
-            assert_eq!(unsafe { fmi2Reset(back.c) }, fmi2OK);
-            back.assert_no_panic();
+            assert_eq!(unsafe { fmi2Reset(back.component) }, fmi2OK);
+            assert_no_panic(&back);
             // after the reset the instance is set up again for the next step size
             unsafe {
-                assert_eq!(fmi2SetupExperiment(back.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
-                assert_eq!(fmi2EnterInitializationMode(back.c), fmi2OK);
+                assert_eq!(fmi2SetupExperiment(back.component, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+                assert_eq!(fmi2EnterInitializationMode(back.component), fmi2OK);
                 for name in options {
                     let r = vr(info, name);
-                    assert_eq!(fmi2SetBoolean(back.c, &r, 1, &fmi2True), fmi2OK, "{name}");
+                    assert_eq!(fmi2SetBoolean(back.component, &r, 1, &fmi2True), fmi2OK, "{name}");
                 }
-                assert_eq!(fmi2ExitInitializationMode(back.c), fmi2OK);
+                assert_eq!(fmi2ExitInitializationMode(back.component), fmi2OK);
             }
             fmu = back;
         }
