@@ -61,9 +61,10 @@ def test_a_rebuild_with_nothing_changed_rewrites_no_package():
     assert cargo, "cargo not on PATH"
     products = sorted((REPO / "fmu").glob("*.fmu")) + sorted((REPO / "ssp").glob("*.ssp"))
     products.append(REPO / "fmu" / "include" / "halfcar_fmi2.h")
-    # HalfCar, Road and every controller's FMU; one closed-loop SSP per controller; the header
+    # HalfCar, Road and every controller's FMU; two closed-loop SSPs per controller (with the plant's
+    # bump, and driven by Road.fmu); the header
     controllers = ALL_CONTROLLERS + BASELINE_CONTROLLERS
-    assert len(products) == 2 + 2 * len(controllers) + 1
+    assert len(products) == 2 + 3 * len(controllers) + 1
     before = {p: p.stat().st_mtime_ns for p in products}
     p = subprocess.run([cargo, "build", "--release", "--manifest-path", str(REPO / "Cargo.toml")],
                        capture_output=True, text=True, timeout=1800)
