@@ -37,10 +37,11 @@ import pytest
 import scipy.linalg as sla
 from scipy.integrate import solve_ivp
 
-from fmpy.fmi2 import FMU2Model, fmi2ValueReference
+from fmpy.fmi2 import fmi2ValueReference
 
-from support.fmi import CALLBACKS, REFERENCE_DIR, set_params, unique_name
+from support.fmi import REFERENCE_DIR, set_params
 from support.cosim import closed_loop, load
+import support.model_exchange as support_me
 
 sys.path.insert(0, str(REFERENCE_DIR))
 sys.path.insert(0, str(REFERENCE_DIR / "hinf"))
@@ -74,37 +75,16 @@ def exact_hinf_reference(name: str):
     return ts, dict(zip(SIGNALS, Y.T))
 
 
-class MeInstance:
-    """One FMU instantiated for Model Exchange and taken to continuous-time mode; raw fmi2 calls on
-    preallocated arrays in the right-hand side."""
+class MeInstance(support_me.MeInstance):
+    """The support instance with preallocated state arrays, for raw fmi2 calls in the right-hand side."""
 
     def __init__(self, model_identifier: str, params: dict | None = None):
-        fmu = load(model_identifier)
-        self.fmu, self.vr, self.n = fmu, fmu.vr, len(fmu.md.derivatives)
-        self.model = FMU2Model(guid=fmu.md.guid, unzipDirectory=fmu.unzipdir,
-                               modelIdentifier=fmu.md.modelExchange.modelIdentifier,
-                               instanceName=unique_name(f"levels_{model_identifier}"))
-        self.model.instantiate(callbacks=CALLBACKS)
-        self.model.setupExperiment(startTime=0.0)
-        if params:
-            set_params(self.model, self.vr, params)
-        self.model.enterInitializationMode()
-        self.model.exitInitializationMode()
-        self.next_event = self.event_update()
-        self.model.enterContinuousTimeMode()
+        super().__init__(model_identifier, params)
         self.x, self.dx = (c_double * self.n)(), (c_double * self.n)()
         self.x_view, self.dx_view = np.ctypeslib.as_array(self.x), np.ctypeslib.as_array(self.dx)
 
     def refs(self, names):
         return (fmi2ValueReference * len(names))(*[self.vr[n] for n in names]), len(names)
-
-    def event_update(self):
-        *_, next_defined, next_time = self.model.newDiscreteStates()
-        return next_time if next_defined else None
-
-    def free(self):
-        self.model.terminate()
-        self.model.freeInstance()
 
 
 def hinf_in_model_exchange(preset: int, times: np.ndarray, rtol=RTOL, atol_body=ATOL_BODY, atol_other=ATOL_OTHER):
