@@ -223,8 +223,7 @@ fn si(v: f64, unit: &str) -> String {
 fn main() {
     let parameters = HalfCarParameters::default();
     let plant = parameters.matrices();
-    let b = RoadBumpBlock::default();
-    let bump = RoadBump::new(b.bump_height, b.bump_length, b.speed, b.bump_time, parameters.b1 + parameters.b2, true);
+    let bump = RoadBump::from_block(&RoadBumpBlock::default(), parameters.b1 + parameters.b2);
     let wheel_hop = parameters.wheel_hop_frequency();
     let started = std::time::Instant::now();
     println!("| n | omega_B | A | Wu | reduced | gamma_opt | norm/gamma | Riccati res. | order | crossover | PM | gain down to | fastest pole | peak x_b | RMS x_b | RMS phi | peak u1 | S y_open vs MIMO | stable step | checks |");

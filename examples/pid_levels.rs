@@ -96,8 +96,7 @@ fn logspace(from: f64, to: f64, count: usize) -> Vec<f64> {
 fn main() {
     let parameters = HalfCarParameters::default();
     let plant = parameters.matrices();
-    let b = RoadBumpBlock::default();
-    let bump = RoadBump::new(b.bump_height, b.bump_length, b.speed, b.bump_time, parameters.b1 + parameters.b2, true);
+    let bump = RoadBump::from_block(&RoadBumpBlock::default(), parameters.b1 + parameters.b2);
     let wheel_hop = parameters.wheel_hop_frequency();
     let open_poles = eigenvalues(plant.system.a()).expect("the plant's poles");
     let open = nearest_pole(&open_poles, C64::new(0.0, wheel_hop)).expect("an open-loop pole");

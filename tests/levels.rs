@@ -25,8 +25,7 @@ fn the_decentralized_pid_preset_meets_the_floor_and_beats_the_open_loop() {
     let m = parameters.matrices();
     let wheel_hop = parameters.wheel_hop_frequency();
     let open = nearest_pole(&eigenvalues(m.system.a()).unwrap(), C64::new(0.0, wheel_hop)).unwrap();
-    let b = RoadBumpBlock::default();
-    let bump = RoadBump::new(b.bump_height, b.bump_length, b.speed, b.bump_time, parameters.b1 + parameters.b2, true);
+    let bump = RoadBump::from_block(&RoadBumpBlock::default(), parameters.b1 + parameters.b2);
     let peak_x_b = |c: &halfcar_fmu::design::Controller| {
         let cl = closed_loop(&m.system, &m.e, c).unwrap();
         let r = bump_response(cl.a(), &cl.b().columns(2, 2).into_owned(), &bump, 10.0, 1e-3).unwrap();

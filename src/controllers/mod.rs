@@ -61,14 +61,9 @@ pub fn state_nominals(design: &Design) -> Result<Vec<f64>, String> {
     let n = plant.system.states();
     let references = closed.b().ncols() - plant.e.ncols();
     let road = closed.b().columns(references, plant.e.ncols()).into_owned();
-    let bump = crate::generated::blocks::RoadBump::default();
-    let bump = crate::halfcar::RoadBump::new(
-        bump.bump_height,
-        bump.bump_length,
-        bump.speed,
-        bump.bump_time,
+    let bump = crate::halfcar::RoadBump::from_block(
+        &crate::generated::blocks::RoadBump::default(),
         design.parameters.b1 + design.parameters.b2,
-        bump.rear_delay_enabled,
     );
     let peaks = crate::halfcar::response::bump_response_peaks(closed.a(), &road, &bump, NOMINAL_TAIL)?;
     let plant_scale = peaks.largest(n);

@@ -153,14 +153,7 @@ impl Model for HalfCarModel {
         parameters.validate()?;
         let bump = vr::road_bump(values);
         bump.check()?;
-        let road = RoadBump::new(
-            bump.bump_height,
-            bump.bump_length,
-            bump.speed,
-            bump.bump_time,
-            parameters.b1 + parameters.b2,
-            bump.rear_delay_enabled,
-        );
+        let road = RoadBump::from_block(&bump, parameters.b1 + parameters.b2);
         let matrices = parameters.matrices();
         // The stepping takes matrix exponentials of A h (lti::expm): a system whose time scales
         // are beyond what a step of 1 s can resolve is refused here, not in the first step.

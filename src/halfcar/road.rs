@@ -64,6 +64,19 @@ pub struct RoadBump {
 }
 
 impl RoadBump {
+    /// The bump of the `RoadBump` interface block on a car of wheelbase b1 + b2.
+    #[must_use]
+    pub fn from_block(block: &crate::generated::blocks::RoadBump, wheelbase: f64) -> RoadBump {
+        RoadBump::new(
+            block.bump_height,
+            block.bump_length,
+            block.speed,
+            block.bump_time,
+            wheelbase,
+            block.rear_delay_enabled,
+        )
+    }
+
     /// The paper's scenario with the rear wheel delayed by (b1 + b2)/speed when `rear_delay`.
     pub fn new(height: f64, length: f64, speed: f64, front_time: f64, wheelbase: f64, rear_delay: bool) -> RoadBump {
         let rear_time = if rear_delay { front_time + wheelbase / speed } else { front_time };
