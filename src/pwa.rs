@@ -700,17 +700,6 @@ impl PwaStepper {
         true
     }
 
-    /// [g; g'] (indicators, then their derivatives) of (mode, phase) at z = [x; w] if the stepper
-    /// has met that mode; false, `out` untouched, if it has not.
-    pub fn cached_sides(&self, mode: Mode, phase: u64, z: &[f64], out: &mut [f64]) -> bool {
-        let Some(data) = self.modes.peek((mode, phase)) else { return false };
-        if z.len() != data.sides.columns || out.len() != data.sides.rows() {
-            return false;
-        }
-        data.sides.apply(z, out);
-        true
-    }
-
     fn mode_data<S: PiecewiseAffine + ?Sized>(
         &mut self,
         system: &S,
